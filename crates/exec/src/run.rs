@@ -1,0 +1,627 @@
+//! The scheduler and the per-node evaluation.
+
+use crate::key::node_key;
+use crate::record::{RecordNode, RunRecord};
+use relievo_graph::{Graph, GraphNode};
+use relievo_node::{AnyValue, Io, NodeEnv, Progress};
+use relievo_store::{FileRef, KeyRecord, OutputRef, Store, write_atomic};
+use relievo_value::{ContentHash, decode_stream, hash_bytes};
+use std::collections::BTreeMap;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::{Duration, Instant, SystemTime};
+
+/// How to run.
+#[derive(Clone, Debug, Default)]
+pub struct ExecOptions {
+    /// Worker threads (also the size of the rayon pool nodes use inside). 0 = all cores.
+    pub jobs: usize,
+    /// Where to write the run record (`None`: no record).
+    pub runs_dir: Option<PathBuf>,
+    /// Only these nodes (by index) and what they need; empty = the whole graph.
+    pub targets: Vec<usize>,
+    /// Version string written into run records.
+    pub tool_version: String,
+    /// git commit written into run records.
+    pub git_commit: Option<String>,
+    /// The overrides, for the run record.
+    pub overrides: Vec<String>,
+}
+
+/// What happened to a node.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Ran.
+    Computed,
+    /// Outputs came from the cache.
+    Cached,
+    /// Failed with this message.
+    Failed(String),
+    /// Not run because this upstream node failed.
+    Skipped(String),
+    /// Not needed by the targets.
+    NotRequested,
+}
+
+/// One node's outcome.
+#[derive(Clone, Debug)]
+pub struct NodeReport {
+    /// Index in [`Graph::nodes`].
+    pub index: usize,
+    /// Node id.
+    pub id: String,
+    /// Node kind.
+    pub kind: &'static str,
+    /// Cache key, when it got that far.
+    pub key: Option<ContentHash>,
+    /// Outcome.
+    pub status: Status,
+    /// Wall time of this evaluation (lookup for a hit).
+    pub wall: Duration,
+    /// Output port → content hash.
+    pub outputs: BTreeMap<&'static str, ContentHash>,
+}
+
+/// A whole run's outcome.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// Every node, in graph (file) order.
+    pub nodes: Vec<NodeReport>,
+    /// Wall time of the run.
+    pub wall: Duration,
+    /// Corrupt cache entries discarded during the run.
+    pub corrupt_discarded: u64,
+    /// Where the run record went.
+    pub record_path: Option<PathBuf>,
+    /// A problem writing the run record (the run itself is unaffected).
+    pub record_error: Option<String>,
+}
+
+impl RunReport {
+    fn ids(&self, f: impl Fn(&Status) -> bool) -> Vec<&str> {
+        self.nodes
+            .iter()
+            .filter(|n| f(&n.status))
+            .map(|n| n.id.as_str())
+            .collect()
+    }
+    /// Ids of the nodes that ran.
+    #[must_use]
+    pub fn computed(&self) -> Vec<&str> {
+        self.ids(|s| *s == Status::Computed)
+    }
+    /// Ids of the nodes served from cache.
+    #[must_use]
+    pub fn cached(&self) -> Vec<&str> {
+        self.ids(|s| *s == Status::Cached)
+    }
+    /// Ids of the nodes that failed.
+    #[must_use]
+    pub fn failed(&self) -> Vec<&str> {
+        self.ids(|s| matches!(s, Status::Failed(_)))
+    }
+    /// Whether every requested node succeeded.
+    #[must_use]
+    pub fn ok(&self) -> bool {
+        self.nodes.iter().all(|n| {
+            matches!(
+                n.status,
+                Status::Computed | Status::Cached | Status::NotRequested
+            )
+        })
+    }
+    /// The report of node `id`.
+    #[must_use]
+    pub fn node(&self, id: &str) -> Option<&NodeReport> {
+        self.nodes.iter().find(|n| n.id == id)
+    }
+}
+
+/// Hears about a run as it goes (the CLI prints and draws progress bars).
+pub trait Reporter: Sync {
+    /// A node starts its evaluation.
+    fn started(&self, _node: &GraphNode) {}
+    /// A node is done (any status).
+    fn finished(&self, _node: &GraphNode, _report: &NodeReport) {}
+    /// A node asks for a progress bar.
+    fn progress(&self, _node: &GraphNode, _label: &str, _total: u64) -> Progress {
+        Progress::hidden()
+    }
+}
+
+/// A reporter that reports nothing.
+pub struct SilentReporter;
+impl Reporter for SilentReporter {}
+
+#[derive(Default)]
+struct Slot {
+    outputs: Option<BTreeMap<&'static str, ContentHash>>,
+    values: BTreeMap<&'static str, AnyValue>,
+}
+
+struct Run<'a> {
+    graph: &'a Graph,
+    store: &'a Store,
+    reporter: &'a dyn Reporter,
+    slots: Vec<Mutex<Slot>>,
+}
+
+struct Env<'a> {
+    run: &'a Run<'a>,
+    node: &'a GraphNode,
+    written: Mutex<Vec<FileRef>>,
+}
+
+impl NodeEnv for Env<'_> {
+    fn resolve(&self, path: &str) -> PathBuf {
+        self.run.graph.resolve(path)
+    }
+    fn write_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+        write_atomic(path, bytes)?;
+        self.written.lock().expect("poisoned").push(FileRef {
+            path: path.display().to_string(),
+            hash: hash_bytes(bytes),
+        });
+        Ok(())
+    }
+    fn progress(&self, label: &str, total: u64) -> Progress {
+        self.run.reporter.progress(self.node, label, total)
+    }
+}
+
+/// Evaluates `graph` against `store`.
+///
+/// Never panics on node failures: a node's error (or panic) is its [`Status::Failed`].
+#[must_use]
+pub fn execute(
+    graph: &Graph,
+    store: &Store,
+    opts: &ExecOptions,
+    reporter: &dyn Reporter,
+) -> RunReport {
+    let started = Instant::now();
+    let started_unix = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    let corrupt_before = store.corrupt_discarded();
+    let n = graph.nodes.len();
+    let run = Run {
+        graph,
+        store,
+        reporter,
+        slots: (0..n).map(|_| Mutex::new(Slot::default())).collect(),
+    };
+    let jobs = if opts.jobs == 0 {
+        std::thread::available_parallelism().map_or(1, |p| p.get())
+    } else {
+        opts.jobs
+    };
+
+    // Which nodes to evaluate.
+    let mut wanted = vec![opts.targets.is_empty(); n];
+    let mut stack: Vec<usize> = opts.targets.clone();
+    while let Some(i) = stack.pop() {
+        if !wanted[i] {
+            wanted[i] = true;
+            stack.extend(graph.nodes[i].inputs.iter().map(|e| e.from));
+        }
+    }
+
+    let mut reports: Vec<Option<NodeReport>> = (0..n).map(|_| None).collect();
+    let dependents = graph.dependents();
+    let mut waiting: Vec<usize> = graph
+        .nodes
+        .iter()
+        .map(|nd| {
+            let mut s: Vec<usize> = nd.inputs.iter().map(|e| e.from).collect();
+            s.sort_unstable();
+            s.dedup();
+            s.len()
+        })
+        .collect();
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("relievo-worker-{i}"))
+        .build();
+    let pool = match pool {
+        Ok(p) => p,
+        Err(e) => {
+            return RunReport {
+                nodes: graph
+                    .nodes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, nd)| NodeReport {
+                        index: i,
+                        id: nd.id.clone(),
+                        kind: nd.kind.kind,
+                        key: None,
+                        status: Status::Failed(format!("cannot start worker threads: {e}")),
+                        wall: Duration::ZERO,
+                        outputs: BTreeMap::new(),
+                    })
+                    .collect(),
+                wall: started.elapsed(),
+                corrupt_discarded: 0,
+                record_path: None,
+                record_error: None,
+            };
+        }
+    };
+
+    let (work_tx, work_rx) = crossbeam_channel::unbounded::<usize>();
+    let (done_tx, done_rx) = crossbeam_channel::unbounded::<NodeReport>();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.min(n.max(1)) {
+            let work_rx = work_rx.clone();
+            let done_tx = done_tx.clone();
+            let run = &run;
+            let pool = &pool;
+            scope.spawn(move || {
+                for i in work_rx {
+                    let r = pool.install(|| run.evaluate(i));
+                    if done_tx.send(r).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(done_tx);
+
+        let mut outstanding = 0usize;
+        let mut remaining = wanted.iter().filter(|w| **w).count();
+        // Mark not-requested nodes.
+        for (i, w) in wanted.iter().enumerate() {
+            if !*w {
+                reports[i] = Some(simple_report(graph, i, Status::NotRequested));
+            }
+        }
+        for &i in &graph.order {
+            if wanted[i] && waiting[i] == 0 {
+                work_tx.send(i).expect("workers alive");
+                outstanding += 1;
+            }
+        }
+        while remaining > 0 && outstanding > 0 {
+            let Ok(r) = done_rx.recv() else { break };
+            outstanding -= 1;
+            remaining -= 1;
+            let i = r.index;
+            let ok = matches!(r.status, Status::Computed | Status::Cached);
+            reporter.finished(&graph.nodes[i], &r);
+            reports[i] = Some(r);
+            if ok {
+                let mut ready: Vec<usize> = Vec::new();
+                for &d in &dependents[i] {
+                    waiting[d] -= 1;
+                    if waiting[d] == 0 && wanted[d] && reports[d].is_none() {
+                        ready.push(d);
+                    }
+                }
+                ready.sort_by_key(|d| graph.order.iter().position(|o| o == d));
+                for d in ready {
+                    work_tx.send(d).expect("workers alive");
+                    outstanding += 1;
+                }
+            } else {
+                // Skip every wanted descendant.
+                let mut stack = dependents[i].clone();
+                while let Some(d) = stack.pop() {
+                    if reports[d].is_none() && wanted[d] {
+                        let rep =
+                            simple_report(graph, d, Status::Skipped(graph.nodes[i].id.clone()));
+                        reporter.finished(&graph.nodes[d], &rep);
+                        reports[d] = Some(rep);
+                        remaining -= 1;
+                        stack.extend(dependents[d].iter().copied());
+                    }
+                }
+            }
+        }
+        drop(work_tx);
+    });
+
+    let nodes: Vec<NodeReport> = reports
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.unwrap_or_else(|| simple_report(graph, i, Status::Skipped("scheduler".into())))
+        })
+        .collect();
+    let mut report = RunReport {
+        nodes,
+        wall: started.elapsed(),
+        corrupt_discarded: store.corrupt_discarded() - corrupt_before,
+        record_path: None,
+        record_error: None,
+    };
+    if let Some(dir) = &opts.runs_dir {
+        match write_record(dir, graph, opts, jobs, started_unix, &report) {
+            Ok(p) => report.record_path = Some(p),
+            Err(e) => report.record_error = Some(e),
+        }
+    }
+    report
+}
+
+fn simple_report(graph: &Graph, i: usize, status: Status) -> NodeReport {
+    NodeReport {
+        index: i,
+        id: graph.nodes[i].id.clone(),
+        kind: graph.nodes[i].kind.kind,
+        key: None,
+        status,
+        wall: Duration::ZERO,
+        outputs: BTreeMap::new(),
+    }
+}
+
+fn write_record(
+    dir: &Path,
+    graph: &Graph,
+    opts: &ExecOptions,
+    jobs: usize,
+    started_unix: f64,
+    report: &RunReport,
+) -> Result<PathBuf, String> {
+    let nodes = report
+        .nodes
+        .iter()
+        .map(|r| {
+            let (status, error) = match &r.status {
+                Status::Computed => ("computed", None),
+                Status::Cached => ("cached", None),
+                Status::Failed(e) => ("failed", Some(e.clone())),
+                Status::Skipped(up) => ("skipped", Some(format!("upstream node `{up}` failed"))),
+                Status::NotRequested => ("not_requested", None),
+            };
+            RecordNode {
+                id: r.id.clone(),
+                kind: r.kind.to_string(),
+                version: graph.nodes[r.index].kind.version,
+                key: r.key.map(|k| k.to_hex()),
+                status,
+                error,
+                wall_ms: r.wall.as_secs_f64() * 1e3,
+                params: graph.nodes[r.index].params.json().clone(),
+                outputs: r
+                    .outputs
+                    .iter()
+                    .map(|(k, v)| ((*k).to_string(), serde_json::Value::String(v.to_hex())))
+                    .collect(),
+            }
+        })
+        .collect();
+    let rec = RunRecord {
+        format: 1,
+        relievo_version: opts.tool_version.clone(),
+        git_commit: opts.git_commit.clone(),
+        graph: graph.file.display().to_string(),
+        graph_hash: graph.source_hash.to_hex(),
+        overrides: opts.overrides.clone(),
+        started_unix,
+        jobs,
+        wall_ms: report.wall.as_secs_f64() * 1e3,
+        corrupt_discarded: report.corrupt_discarded,
+        nodes,
+    };
+    let json = serde_json::to_vec_pretty(&rec).map_err(|e| e.to_string())?;
+    let stamp = (started_unix * 1000.0) as u64;
+    let path = dir.join(format!(
+        "{stamp}-{}-{}.json",
+        graph.source_hash.short(),
+        std::process::id()
+    ));
+    write_atomic(&path, &json)
+        .map_err(|e| format!("cannot write run record {}: {e}", path.display()))?;
+    Ok(path)
+}
+
+impl Run<'_> {
+    /// Evaluates node `i` (its upstream nodes are done).
+    fn evaluate(&self, i: usize) -> NodeReport {
+        let node = &self.graph.nodes[i];
+        self.reporter.started(node);
+        let t0 = Instant::now();
+        let mut rep = simple_report(self.graph, i, Status::Computed);
+        match self.evaluate_inner(i, false) {
+            Ok((key, status, outputs)) => {
+                rep.key = Some(key);
+                rep.status = status;
+                rep.outputs = outputs;
+            }
+            Err((key, msg)) => {
+                rep.key = key;
+                rep.status = Status::Failed(msg);
+            }
+        }
+        rep.wall = t0.elapsed();
+        rep
+    }
+
+    fn key_of(&self, i: usize) -> Result<ContentHash, String> {
+        let node = &self.graph.nodes[i];
+        let mut inputs: Vec<(&str, ContentHash)> = Vec::with_capacity(node.inputs.len());
+        for e in &node.inputs {
+            let slot = self.slots[e.from].lock().expect("poisoned");
+            let outs = slot.outputs.as_ref().ok_or_else(|| {
+                format!("upstream `{}` has no outputs", self.graph.nodes[e.from].id)
+            })?;
+            inputs.push((e.port, outs[e.from_port]));
+        }
+        let reads_written = node.kind.reads(&node.params);
+        let mut reads: Vec<(&str, ContentHash)> = Vec::with_capacity(reads_written.len());
+        for p in &reads_written {
+            let path = self.graph.resolve(p);
+            let bytes =
+                std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            reads.push((p.as_str(), hash_bytes(&bytes)));
+        }
+        Ok(node_key(
+            node.kind.kind,
+            node.kind.version,
+            node.params.canonical(),
+            &inputs,
+            &reads,
+        ))
+    }
+
+    /// Returns (key, status, outputs) or (key if known, error).
+    #[allow(clippy::type_complexity)]
+    fn evaluate_inner(
+        &self,
+        i: usize,
+        force: bool,
+    ) -> Result<
+        (ContentHash, Status, BTreeMap<&'static str, ContentHash>),
+        (Option<ContentHash>, String),
+    > {
+        let node = &self.graph.nodes[i];
+        let key = self.key_of(i).map_err(|e| (None, e))?;
+        if !force && let Some(outputs) = self.lookup(i, &key) {
+            self.slots[i].lock().expect("poisoned").outputs = Some(outputs.clone());
+            return Ok((key, Status::Cached, outputs));
+        }
+        // Gather input values.
+        let mut inputs: BTreeMap<&'static str, AnyValue> = BTreeMap::new();
+        for e in &node.inputs {
+            let v = self
+                .value_of(e.from, e.from_port)
+                .map_err(|m| (Some(key), m))?;
+            inputs.insert(e.port, v);
+        }
+        let env = Env {
+            run: self,
+            node,
+            written: Mutex::new(Vec::new()),
+        };
+        let t0 = Instant::now();
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            let mut io = Io::new(&node.id, &inputs, &node.kind.outputs, &env);
+            node.kind
+                .run(&node.params, &mut io)
+                .map(|()| io.into_outputs())
+        }));
+        let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let values = match result {
+            Ok(Ok(v)) => v,
+            Ok(Err(e)) => return Err((Some(key), e.to_string())),
+            Err(panic) => {
+                let msg = panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_string()))
+                    .unwrap_or_else(|| "unknown panic".into());
+                return Err((Some(key), format!("node panicked: {msg}")));
+            }
+        };
+        let mut outputs = BTreeMap::new();
+        let mut refs = BTreeMap::new();
+        for spec in &node.kind.outputs {
+            let Some(v) = values.get(spec.name) else {
+                return Err((
+                    Some(key),
+                    format!("{} did not set its output `{}`", node.kind.kind, spec.name),
+                ));
+            };
+            let stream = v.to_stream();
+            let hash = hash_bytes(&stream);
+            self.store.put_object_hashed(&hash, &stream).map_err(|e| {
+                (
+                    Some(key),
+                    format!("cannot store output `{}`: {e}", spec.name),
+                )
+            })?;
+            outputs.insert(spec.name, hash);
+            refs.insert(
+                spec.name.to_string(),
+                OutputRef {
+                    type_name: spec.ty.name.to_string(),
+                    type_version: spec.ty.version,
+                    hash,
+                },
+            );
+        }
+        let rec = KeyRecord {
+            kind: node.kind.kind.to_string(),
+            node_version: node.kind.version,
+            outputs: refs,
+            files: env.written.into_inner().expect("poisoned"),
+            wall_ms,
+        };
+        self.store
+            .put_key(&key, &rec)
+            .map_err(|e| (Some(key), format!("cannot store the cache record: {e}")))?;
+        let mut slot = self.slots[i].lock().expect("poisoned");
+        slot.outputs = Some(outputs.clone());
+        slot.values = values;
+        Ok((key, Status::Computed, outputs))
+    }
+
+    /// A valid cache hit for `key`: the record matches the node and every object and written
+    /// file is still there.
+    fn lookup(&self, i: usize, key: &ContentHash) -> Option<BTreeMap<&'static str, ContentHash>> {
+        let node = &self.graph.nodes[i];
+        let rec = self.store.get_key(key).ok()??;
+        if rec.kind != node.kind.kind || rec.node_version != node.kind.version {
+            return None;
+        }
+        let mut outputs = BTreeMap::new();
+        for spec in &node.kind.outputs {
+            let r = rec.outputs.get(spec.name)?;
+            if r.type_name != spec.ty.name
+                || r.type_version != spec.ty.version
+                || !self.store.has_object(&r.hash)
+            {
+                return None;
+            }
+            outputs.insert(spec.name, r.hash);
+        }
+        for f in &rec.files {
+            let bytes = std::fs::read(&f.path).ok()?;
+            if hash_bytes(&bytes) != f.hash {
+                return None;
+            }
+        }
+        let _ = self.store.touch(key, &rec);
+        Some(outputs)
+    }
+
+    /// The value of output `port` of node `j`: from memory, else from the store, else (a
+    /// corrupt or vanished object) by recomputing `j`.
+    fn value_of(&self, j: usize, port: &'static str) -> Result<AnyValue, String> {
+        let node = &self.graph.nodes[j];
+        let hash = {
+            let slot = self.slots[j].lock().expect("poisoned");
+            if let Some(v) = slot.values.get(port) {
+                return Ok(v.clone());
+            }
+            slot.outputs.as_ref().and_then(|o| o.get(port).copied())
+        };
+        let spec = node
+            .kind
+            .output(port)
+            .ok_or_else(|| format!("{} has no output `{port}`", node.kind.kind))?;
+        if let Some(hash) = hash
+            && let Ok(Some(bytes)) = self.store.get_object(&hash)
+            && let Ok(v) = decode_stream(&spec.ty, &bytes)
+        {
+            self.slots[j]
+                .lock()
+                .expect("poisoned")
+                .values
+                .insert(port, v.clone());
+            return Ok(v);
+        }
+        // Recompute the producer (its inputs are found the same way, recursively).
+        self.evaluate_inner(j, true)
+            .map_err(|(_, e)| format!("recomputing `{}` after a cache miss: {e}", node.id))?;
+        let slot = self.slots[j].lock().expect("poisoned");
+        slot.values
+            .get(port)
+            .cloned()
+            .ok_or_else(|| format!("`{}` did not produce `{port}`", node.id))
+    }
+}

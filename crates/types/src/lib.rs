@@ -1,0 +1,8 @@
+//! Domain types that cross node families, with their [`relievo_value::Value`] encodings.
+//!
+//! They live here, not in the node crates, so that e.g. `nodes/relief` can read a stroke set
+//! without depending on `nodes/strokes`, and the engine never needs to know them.
+
+mod image;
+
+pub use image::{Image, ImageError};

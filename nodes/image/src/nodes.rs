@@ -1,0 +1,338 @@
+//! The graph nodes of this crate: thin adapters over [`crate::io`], [`crate::resize`] and
+//! [`crate::gray`].
+
+use crate::io::{self, BitDepth, ChannelMode, DecodeOptions, EncodeOptions, Transfer};
+use crate::resize::{self, Filter};
+use relievo_node::{Io, NoParams, Node, NodeError, Ports, Registry};
+use relievo_types::Image;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Registers `image.load`, `image.save`, `image.resize` and `image.gray`.
+pub fn register(r: &mut Registry) {
+    r.add::<Load>().add::<Save>().add::<Resize>().add::<Gray>();
+}
+
+/// Channel layout after loading.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+pub enum Channels {
+    /// Whatever the file has (grey, grey+alpha, RGB or RGBA).
+    #[default]
+    Keep,
+    /// RGB; alpha dropped, grey expanded.
+    Rgb,
+    /// RGBA; opaque alpha added when the file has none.
+    Rgba,
+    /// Luminance of linear RGB (Rec. 709 weights); alpha dropped.
+    Gray,
+}
+
+/// Parameters of `image.load`.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct LoadParams {
+    /// Image file (PNG, JPEG or TIFF; 8- or 16-bit), relative to the graph file.
+    pub path: String,
+    /// Decode sRGB-encoded samples to linear light (turn off for data maps such as masks).
+    pub linearize: bool,
+    /// Channel layout of the result.
+    pub channels: Channels,
+}
+
+impl Default for LoadParams {
+    fn default() -> Self {
+        LoadParams {
+            path: String::new(),
+            linearize: true,
+            channels: Channels::Keep,
+        }
+    }
+}
+
+/// `image.load`.
+pub struct Load;
+impl Node for Load {
+    const KIND: &'static str = "image.load";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Loads an image file as linear-light f32 samples.\n\
+        PNG, JPEG or TIFF, 8- or 16-bit; sRGB samples are decoded with the exact sRGB curve, \
+        alpha is kept straight. The cache key covers the file's content, not its mtime.";
+    type Params = LoadParams;
+    fn ports(p: &mut Ports) {
+        p.output::<Image>("image", "the image, linear light, straight alpha");
+    }
+    fn reads(params: &LoadParams) -> Vec<String> {
+        if params.path.is_empty() {
+            Vec::new()
+        } else {
+            vec![params.path.clone()]
+        }
+    }
+    fn run(params: &LoadParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        if params.path.is_empty() {
+            return Err(NodeError::msg("image.load needs `path`"));
+        }
+        let opts = DecodeOptions {
+            linearize: params.linearize,
+            channels: match params.channels {
+                Channels::Keep => ChannelMode::Keep,
+                Channels::Rgb => ChannelMode::Rgb,
+                Channels::Rgba => ChannelMode::Rgba,
+                Channels::Gray => ChannelMode::Gray,
+            },
+            ..DecodeOptions::default()
+        };
+        let img = io::load(&io.resolve(&params.path), &opts)?;
+        io.set("image", img);
+        Ok(())
+    }
+}
+
+/// Transfer curve for saving.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+pub enum SaveTransfer {
+    /// Encode colour with the sRGB curve (for pictures).
+    #[default]
+    Srgb,
+    /// Write samples as they are (for data: masks, opacities, height maps).
+    Linear,
+}
+
+/// Parameters of `image.save`.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SaveParams {
+    /// Output PNG file, relative to the graph file; parent directories are created.
+    pub path: String,
+    /// Bits per sample: 8 or 16.
+    pub bit_depth: u8,
+    /// How samples are encoded.
+    pub transfer: SaveTransfer,
+}
+
+impl Default for SaveParams {
+    fn default() -> Self {
+        SaveParams {
+            path: String::new(),
+            bit_depth: 8,
+            transfer: SaveTransfer::Srgb,
+        }
+    }
+}
+
+/// `image.save`.
+pub struct Save;
+impl Node for Save {
+    const KIND: &'static str = "image.save";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Saves an image as an 8- or 16-bit PNG.\n\
+        Samples are clamped to [0, 1] and rounded; the file is written atomically (temp file + \
+        rename). Re-runs when the file on disk no longer holds what it wrote.";
+    type Params = SaveParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>("image", "the image to save");
+    }
+    fn run(params: &SaveParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        if params.path.is_empty() {
+            return Err(NodeError::msg("image.save needs `path`"));
+        }
+        let bit_depth = match params.bit_depth {
+            8 => BitDepth::Eight,
+            16 => BitDepth::Sixteen,
+            b => {
+                return Err(NodeError::msg(format!(
+                    "bit_depth must be 8 or 16, not {b}"
+                )));
+            }
+        };
+        let transfer = match params.transfer {
+            SaveTransfer::Srgb => Transfer::Srgb,
+            SaveTransfer::Linear => Transfer::Linear,
+        };
+        let img = io.input::<Image>("image")?;
+        let bytes = io::encode_png(
+            img,
+            &EncodeOptions {
+                bit_depth,
+                transfer,
+            },
+        )?;
+        io.write_file(&io.resolve(&params.path), &bytes)
+    }
+}
+
+/// Resampling filter.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+pub enum ResizeFilter {
+    /// Nearest neighbour.
+    Nearest,
+    /// Linear (tent).
+    Triangle,
+    /// Catmull-Rom cubic.
+    CatmullRom,
+    /// Gaussian.
+    Gaussian,
+    /// Lanczos, 3 lobes.
+    #[default]
+    Lanczos3,
+}
+
+/// Parameters of `image.resize`. Give `max_side`, or `scale`, or `width` and/or `height` (one
+/// of the two keeps the aspect ratio).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct ResizeParams {
+    /// Target width in pixels.
+    pub width: Option<usize>,
+    /// Target height in pixels.
+    pub height: Option<usize>,
+    /// Scale so that the longer side has this many pixels.
+    pub max_side: Option<usize>,
+    /// Scale factor for both sides.
+    pub scale: Option<f64>,
+    /// Resampling filter (in linear light, alpha premultiplied).
+    pub filter: ResizeFilter,
+}
+
+/// `image.resize`.
+pub struct Resize;
+impl Node for Resize {
+    const KIND: &'static str = "image.resize";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Resamples an image in linear light.\n\
+        Alpha is premultiplied while filtering, so transparent pixels do not darken edges.";
+    type Params = ResizeParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>("image", "the image")
+            .output::<Image>("image", "the resized image");
+    }
+    fn run(params: &ResizeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let img = io.input::<Image>("image")?;
+        let (w, h) = target_size(params, img.width(), img.height())?;
+        let filter = match params.filter {
+            ResizeFilter::Nearest => Filter::Nearest,
+            ResizeFilter::Triangle => Filter::Triangle,
+            ResizeFilter::CatmullRom => Filter::CatmullRom,
+            ResizeFilter::Gaussian => Filter::Gaussian,
+            ResizeFilter::Lanczos3 => Filter::Lanczos3,
+        };
+        let out = resize::resize(img, w, h, filter)?;
+        io.set("image", out);
+        Ok(())
+    }
+}
+
+fn target_size(p: &ResizeParams, w: usize, h: usize) -> Result<(usize, usize), NodeError> {
+    let given = [
+        p.max_side.is_some(),
+        p.scale.is_some(),
+        p.width.is_some() || p.height.is_some(),
+    ]
+    .iter()
+    .filter(|x| **x)
+    .count();
+    if given != 1 {
+        return Err(NodeError::msg(
+            "image.resize: give exactly one of `max_side`, `scale`, or `width`/`height`",
+        ));
+    }
+    let aspect = |num: usize, den: usize, x: usize| {
+        ((x * num) as f64 / den as f64).round().max(1.0) as usize
+    };
+    Ok(match (p.max_side, p.scale, p.width, p.height) {
+        (Some(m), ..) => resize::fit_size(w, h, m),
+        (_, Some(s), ..) => {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(NodeError::msg(format!(
+                    "image.resize: scale must be > 0, not {s}"
+                )));
+            }
+            (
+                ((w as f64) * s).round().max(1.0) as usize,
+                ((h as f64) * s).round().max(1.0) as usize,
+            )
+        }
+        (_, _, Some(tw), Some(th)) => (tw, th),
+        (_, _, Some(tw), None) => (tw, aspect(h, w, tw)),
+        (_, _, None, Some(th)) => (aspect(w, h, th), th),
+        _ => unreachable!("one mode given"),
+    })
+}
+
+/// `image.gray`.
+pub struct Gray;
+impl Node for Gray {
+    const KIND: &'static str = "image.gray";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Luminance of a linear RGB image: Y = 0.2126 R + 0.7152 G + 0.0722 B.\n\
+        Rec. 709 / sRGB primaries; grey input passes through; alpha is dropped.";
+    type Params = NoParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>("image", "a colour or grey image")
+            .output::<Image>("image", "one-channel luminance");
+    }
+    fn run(_: &NoParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let out = crate::gray::gray(io.input::<Image>("image")?);
+        io.set("image", out);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(
+        width: Option<usize>,
+        height: Option<usize>,
+        max_side: Option<usize>,
+        scale: Option<f64>,
+    ) -> ResizeParams {
+        ResizeParams {
+            width,
+            height,
+            max_side,
+            scale,
+            filter: ResizeFilter::Lanczos3,
+        }
+    }
+
+    #[test]
+    fn target_sizes() {
+        assert_eq!(
+            target_size(&p(None, None, Some(100), None), 400, 200).unwrap(),
+            (100, 50)
+        );
+        assert_eq!(
+            target_size(&p(Some(200), None, None, None), 400, 100).unwrap(),
+            (200, 50)
+        );
+        assert_eq!(
+            target_size(&p(None, Some(50), None, None), 400, 100).unwrap(),
+            (200, 50)
+        );
+        assert_eq!(
+            target_size(&p(Some(3), Some(4), None, None), 400, 100).unwrap(),
+            (3, 4)
+        );
+        assert_eq!(
+            target_size(&p(None, None, None, Some(0.5)), 400, 100).unwrap(),
+            (200, 50)
+        );
+        assert!(target_size(&p(None, None, None, None), 4, 4).is_err());
+        assert!(target_size(&p(Some(1), None, Some(2), None), 4, 4).is_err());
+        assert!(target_size(&p(None, None, None, Some(-1.0)), 4, 4).is_err());
+    }
+
+    #[test]
+    fn registers_four_kinds() {
+        let mut r = Registry::new();
+        register(&mut r);
+        assert_eq!(
+            r.names(),
+            ["image.gray", "image.load", "image.resize", "image.save"]
+        );
+        let load = r.get("image.load").unwrap();
+        assert_eq!(load.params[1].default, "true");
+    }
+}

@@ -1,0 +1,544 @@
+//! Command-line interface.
+
+use crate::render;
+use clap::{Args, Parser, Subcommand};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use relievo_exec::{ExecOptions, NodeReport, Reporter, RunReport, Status, execute};
+use relievo_graph::{GraphError, GraphNode, Override, load};
+use relievo_node::{NodeKind, Progress, ProgressSink, Registry};
+use relievo_store::{Store, format_size, parse_size};
+use relievo_watch::{Pass, WatchOptions, watch};
+use std::io::Write;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// relievo: brush painting → high relief, as a cached dataflow graph.
+#[derive(Parser, Debug)]
+#[command(name = "relievo", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Evaluate a graph and write its outputs (only stale nodes run).
+    Run(RunArgs),
+    /// Evaluate, then re-evaluate whenever the graph or a file it reads changes.
+    Watch(WatchArgs),
+    /// Parse and type-check a graph without running it.
+    Check(GraphArgs),
+    /// List node kinds, or show one with its ports and parameters.
+    Nodes {
+        /// A node kind, e.g. `image.load`.
+        kind: Option<String>,
+    },
+    /// Inspect or trim the cache.
+    Cache {
+        /// What to do with the cache.
+        #[command(subcommand)]
+        command: CacheCommand,
+    },
+}
+
+/// The graph and parameter overrides.
+#[derive(Args, Debug, Clone)]
+pub struct GraphArgs {
+    /// The graph file (RON).
+    pub graph: PathBuf,
+    /// Override a parameter: `node.param=value` (RON value; repeatable).
+    #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+    pub set: Vec<Override>,
+}
+
+/// Arguments of `run`.
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// Graph and overrides.
+    #[command(flatten)]
+    pub graph: GraphArgs,
+    /// Cache directory (default: `.relievo/cache/` beside the graph; env `RELIEVO_CACHE`).
+    #[arg(long, env = "RELIEVO_CACHE", value_name = "DIR")]
+    pub cache: Option<PathBuf>,
+    /// Worker threads (0 = one per core).
+    #[arg(long, short = 'j', default_value_t = 0)]
+    pub jobs: usize,
+    /// Evaluate only these nodes and what they need (repeatable).
+    #[arg(long = "target", value_name = "NODE")]
+    pub targets: Vec<String>,
+    /// Print only failures and the summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Do not write a run record.
+    #[arg(long)]
+    pub no_record: bool,
+}
+
+/// Arguments of `watch`.
+#[derive(Args, Debug, Clone)]
+pub struct WatchArgs {
+    /// Graph, cache and job options.
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Quiet time, in milliseconds, that ends a burst of file events.
+    #[arg(long, default_value_t = 150)]
+    pub debounce_ms: u64,
+    /// Exit after this many passes (for scripts and tests).
+    #[arg(long, hide = true)]
+    pub max_passes: Option<usize>,
+    /// Exit when nothing changed for this many seconds (for scripts and tests).
+    #[arg(long, hide = true)]
+    pub max_idle_s: Option<f64>,
+}
+
+/// `cache` subcommands.
+#[derive(Subcommand, Debug)]
+pub enum CacheCommand {
+    /// Sizes and counts.
+    Stats(CacheArgs),
+    /// Delete least-recently-used entries until the cache fits.
+    Gc {
+        /// Which cache.
+        #[command(flatten)]
+        cache: CacheArgs,
+        /// Target size, e.g. `2GiB`, `500MB`.
+        #[arg(long, value_name = "SIZE")]
+        max_size: String,
+    },
+}
+
+/// Which cache a `cache` command works on.
+#[derive(Args, Debug, Clone)]
+pub struct CacheArgs {
+    /// Use the cache beside this graph file.
+    pub graph: Option<PathBuf>,
+    /// Cache directory (env `RELIEVO_CACHE`; default `.relievo/cache/` here or beside GRAPH).
+    #[arg(long, env = "RELIEVO_CACHE", value_name = "DIR")]
+    pub cache: Option<PathBuf>,
+}
+
+/// Runs the CLI; returns the process exit code (0 ok, 1 a node failed, 2 bad input).
+#[must_use]
+pub fn main_with(cli: Cli, registry: &Registry) -> i32 {
+    match cli.command {
+        Command::Run(a) => cmd_run(&a, registry),
+        Command::Watch(a) => cmd_watch(&a, registry),
+        Command::Check(a) => cmd_check(&a, registry),
+        Command::Nodes { kind } => cmd_nodes(kind.as_deref(), registry),
+        Command::Cache { command } => cmd_cache(command),
+    }
+}
+
+fn graph_dir(graph: &Path) -> PathBuf {
+    match graph.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+fn default_cache(graph: &Path) -> PathBuf {
+    graph_dir(graph).join(".relievo").join("cache")
+}
+
+fn print_graph_errors(errors: &[GraphError]) {
+    let mut err = std::io::stderr().lock();
+    for e in errors {
+        let _ = write!(err, "{}", render::graph_error(e));
+    }
+    let _ = writeln!(
+        err,
+        "{} error{} in the graph",
+        errors.len(),
+        if errors.len() == 1 { "" } else { "s" }
+    );
+}
+
+fn open_store(dir: &Path) -> Result<Store, i32> {
+    Store::open(dir).map_err(|e| {
+        eprintln!("error: cannot open the cache at {}: {e}", dir.display());
+        2
+    })
+}
+
+fn exec_options(a: &RunArgs, graph: &relievo_graph::Graph) -> Result<ExecOptions, i32> {
+    let mut targets = Vec::new();
+    for t in &a.targets {
+        match graph.index_of(t) {
+            Some(i) => targets.push(i),
+            None => {
+                let ids: Vec<&str> = graph.nodes.iter().map(|n| n.id.as_str()).collect();
+                let hint = relievo_node::did_you_mean(t, &ids)
+                    .map(|s| format!(" (did you mean `{s}`?)"))
+                    .unwrap_or_default();
+                eprintln!("error: --target `{t}`: no such node{hint}");
+                return Err(2);
+            }
+        }
+    }
+    Ok(ExecOptions {
+        jobs: a.jobs,
+        runs_dir: (!a.no_record).then(|| graph_dir(&a.graph.graph).join(".relievo").join("runs")),
+        targets,
+        tool_version: crate::VERSION.to_string(),
+        git_commit: crate::git_commit(),
+        overrides: a.graph.set.iter().map(ToString::to_string).collect(),
+    })
+}
+
+fn cmd_run(a: &RunArgs, registry: &Registry) -> i32 {
+    let graph = match load(&a.graph.graph, registry, &a.graph.set) {
+        Ok(g) => g,
+        Err(errors) => {
+            print_graph_errors(&errors);
+            return 2;
+        }
+    };
+    let store = match open_store(
+        &a.cache
+            .clone()
+            .unwrap_or_else(|| default_cache(&a.graph.graph)),
+    ) {
+        Ok(s) => s,
+        Err(c) => return c,
+    };
+    let opts = match exec_options(a, &graph) {
+        Ok(o) => o,
+        Err(c) => return c,
+    };
+    let reporter = CliReporter::new(a.quiet);
+    let report = execute(&graph, &store, &opts, &reporter);
+    reporter.summary("run", &report);
+    if report.ok() { 0 } else { 1 }
+}
+
+fn cmd_watch(a: &WatchArgs, registry: &Registry) -> i32 {
+    let r = &a.run;
+    let store = match open_store(
+        &r.cache
+            .clone()
+            .unwrap_or_else(|| default_cache(&r.graph.graph)),
+    ) {
+        Ok(s) => s,
+        Err(c) => return c,
+    };
+    // Targets and the run-record directory do not depend on the graph's content.
+    let probe = load(&r.graph.graph, registry, &r.graph.set);
+    let exec = match &probe {
+        Ok(g) => match exec_options(r, g) {
+            Ok(o) => o,
+            Err(c) => return c,
+        },
+        Err(_) => ExecOptions {
+            jobs: r.jobs,
+            runs_dir: (!r.no_record)
+                .then(|| graph_dir(&r.graph.graph).join(".relievo").join("runs")),
+            tool_version: crate::VERSION.to_string(),
+            git_commit: crate::git_commit(),
+            overrides: r.graph.set.iter().map(ToString::to_string).collect(),
+            ..ExecOptions::default()
+        },
+    };
+    let opts = WatchOptions {
+        graph: r.graph.graph.clone(),
+        overrides: r.graph.set.clone(),
+        exec,
+        debounce: Duration::from_millis(a.debounce_ms),
+        max_idle: a.max_idle_s.map(Duration::from_secs_f64),
+    };
+    let reporter = CliReporter::new(r.quiet);
+    eprintln!("watching {} (Ctrl-C to stop)", r.graph.graph.display());
+    let mut passes = 0usize;
+    let result = watch(&opts, registry, &store, &reporter, &mut |p| {
+        passes += 1;
+        match p {
+            Pass::Ran {
+                pass,
+                changed,
+                report,
+            } => {
+                if !changed.is_empty() {
+                    eprintln!("changed: {}", list_paths(changed));
+                }
+                reporter.summary(&format!("pass {pass}"), report);
+            }
+            Pass::Invalid {
+                pass,
+                changed,
+                errors,
+            } => {
+                if !changed.is_empty() {
+                    eprintln!("changed: {}", list_paths(changed));
+                }
+                print_graph_errors(errors);
+                eprintln!(
+                    "pass {pass}: the graph is invalid; keeping the last good outputs, still watching"
+                );
+            }
+        }
+        let _ = std::io::stderr().flush();
+        if a.max_passes.is_some_and(|m| passes >= m) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
+    }
+}
+
+fn list_paths(p: &[PathBuf]) -> String {
+    p.iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn cmd_check(a: &GraphArgs, registry: &Registry) -> i32 {
+    match load(&a.graph, registry, &a.set) {
+        Ok(g) => {
+            let edges: usize = g.nodes.iter().map(|n| n.inputs.len()).sum();
+            println!(
+                "{}: ok ({} nodes, {} edges)",
+                a.graph.display(),
+                g.nodes.len(),
+                edges
+            );
+            for (i, path) in g.reads() {
+                if !path.exists() {
+                    println!(
+                        "warning: node `{}` reads {}, which does not exist",
+                        g.nodes[i].id,
+                        path.display()
+                    );
+                }
+            }
+            0
+        }
+        Err(errors) => {
+            print_graph_errors(&errors);
+            2
+        }
+    }
+}
+
+fn describe_kind(k: &NodeKind, out: &mut String) {
+    use std::fmt::Write as _;
+    let _ = writeln!(out, "{} (version {})", k.kind, k.version);
+    for line in k.doc.lines() {
+        let _ = writeln!(out, "  {line}");
+    }
+    let _ = writeln!(out, "\n  inputs:");
+    if k.inputs.is_empty() {
+        let _ = writeln!(out, "    (none)");
+    }
+    for p in &k.inputs {
+        let opt = if p.optional { ", optional" } else { "" };
+        let _ = writeln!(out, "    {:<14} {}{opt}  {}", p.name, p.ty.name, p.doc);
+    }
+    let _ = writeln!(out, "  outputs:");
+    if k.outputs.is_empty() {
+        let _ = writeln!(out, "    (none)");
+    }
+    for p in &k.outputs {
+        let _ = writeln!(out, "    {:<14} {}  {}", p.name, p.ty.name, p.doc);
+    }
+    let _ = writeln!(out, "  params:");
+    if k.params.is_empty() {
+        let _ = writeln!(out, "    (none)");
+    }
+    for p in &k.params {
+        let _ = writeln!(out, "    {:<14} {} = {}", p.name, p.ty, p.default);
+        for line in p.doc.lines() {
+            let _ = writeln!(out, "        {line}");
+        }
+    }
+}
+
+fn cmd_nodes(kind: Option<&str>, registry: &Registry) -> i32 {
+    let mut out = String::new();
+    match kind {
+        Some(name) => match registry.get(name) {
+            Some(k) => describe_kind(k, &mut out),
+            None => {
+                let hint = relievo_node::did_you_mean(name, &registry.names())
+                    .map(|s| format!(" (did you mean `{s}`?)"))
+                    .unwrap_or_default();
+                eprintln!("error: unknown node kind `{name}`{hint}");
+                return 2;
+            }
+        },
+        None => {
+            for k in registry.kinds() {
+                describe_kind(k, &mut out);
+                out.push('\n');
+            }
+        }
+    }
+    print!("{out}");
+    0
+}
+
+fn cache_dir(a: &CacheArgs) -> PathBuf {
+    match (&a.cache, &a.graph) {
+        (Some(c), _) => c.clone(),
+        (None, Some(g)) => default_cache(g),
+        (None, None) => PathBuf::from(".relievo").join("cache"),
+    }
+}
+
+fn cmd_cache(c: CacheCommand) -> i32 {
+    match c {
+        CacheCommand::Stats(a) => {
+            let dir = cache_dir(&a);
+            if !dir.exists() {
+                println!("no cache at {}", dir.display());
+                return 0;
+            }
+            let store = match open_store(&dir) {
+                Ok(s) => s,
+                Err(c) => return c,
+            };
+            match store.stats() {
+                Ok(s) => {
+                    println!("cache at {}", dir.display());
+                    println!("{s}");
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    2
+                }
+            }
+        }
+        CacheCommand::Gc { cache, max_size } => {
+            let max = match parse_size(&max_size) {
+                Ok(m) => m,
+                Err(e) => {
+                    eprintln!("error: --max-size: {e}");
+                    return 2;
+                }
+            };
+            let dir = cache_dir(&cache);
+            let store = match open_store(&dir) {
+                Ok(s) => s,
+                Err(c) => return c,
+            };
+            match store.gc(max) {
+                Ok(r) => {
+                    println!("cache at {} (limit {})", dir.display(), format_size(max));
+                    println!("{r}");
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    2
+                }
+            }
+        }
+    }
+}
+
+/// Prints one line per node and draws progress bars for long nodes.
+struct CliReporter {
+    multi: MultiProgress,
+    quiet: bool,
+}
+
+impl CliReporter {
+    fn new(quiet: bool) -> Self {
+        let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
+        CliReporter { multi, quiet }
+    }
+
+    fn line(&self, s: &str) {
+        if self.multi.is_hidden() {
+            eprintln!("{s}");
+        } else {
+            let _ = self.multi.println(s);
+        }
+    }
+
+    fn summary(&self, what: &str, r: &RunReport) {
+        let computed = r.computed().len();
+        let cached = r.cached().len();
+        let failed = r.failed().len();
+        let skipped = r
+            .nodes
+            .iter()
+            .filter(|n| matches!(n.status, Status::Skipped(_)))
+            .count();
+        let mut s = format!(
+            "{what}: {computed} computed, {cached} cached, {failed} failed{} in {:.3} s",
+            if skipped > 0 {
+                format!(", {skipped} skipped")
+            } else {
+                String::new()
+            },
+            r.wall.as_secs_f64()
+        );
+        if r.corrupt_discarded > 0 {
+            s.push_str(&format!(
+                " ({} corrupt cache entries discarded and recomputed)",
+                r.corrupt_discarded
+            ));
+        }
+        self.line(&s);
+        if let Some(e) = &r.record_error {
+            self.line(&format!("warning: {e}"));
+        }
+    }
+}
+
+impl Reporter for CliReporter {
+    fn finished(&self, node: &GraphNode, r: &NodeReport) {
+        let ms = r.wall.as_secs_f64() * 1e3;
+        let line = match &r.status {
+            Status::Computed => format!(
+                "  computed  {:<20} {:<18} {ms:>9.1} ms",
+                node.id, node.kind.kind
+            ),
+            Status::Cached => format!(
+                "  cached    {:<20} {:<18} {ms:>9.1} ms",
+                node.id, node.kind.kind
+            ),
+            Status::Failed(e) => format!("  FAILED    {:<20} {:<18} {e}", node.id, node.kind.kind),
+            Status::Skipped(up) => format!(
+                "  skipped   {:<20} {:<18} (upstream `{up}` failed)",
+                node.id, node.kind.kind
+            ),
+            Status::NotRequested => return,
+        };
+        if !self.quiet || matches!(r.status, Status::Failed(_)) {
+            self.line(&line);
+        }
+    }
+
+    fn progress(&self, node: &GraphNode, label: &str, total: u64) -> Progress {
+        let pb = self.multi.add(ProgressBar::new(total));
+        pb.set_style(
+            ProgressStyle::with_template("  {prefix:<20} {msg:<14} [{bar:30}] {pos}/{len} {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        pb.set_prefix(node.id.clone());
+        pb.set_message(label.to_string());
+        struct Bar(ProgressBar);
+        impl ProgressSink for Bar {
+            fn set(&self, pos: u64) {
+                self.0.set_position(pos);
+            }
+            fn finish(&self) {
+                self.0.finish_and_clear();
+            }
+        }
+        Progress::new(Box::new(Bar(pb)))
+    }
+}
