@@ -4,5 +4,7 @@
 //! without depending on `nodes/strokes`, and the engine never needs to know them.
 
 mod image;
+mod strokes;
 
 pub use image::{Image, ImageError};
+pub use strokes::{Stroke, StrokeSet, StrokeSetError};
