@@ -351,6 +351,15 @@ fn describe_kind(k: &NodeKind, out: &mut String) {
         let _ = writeln!(out, "    {:<14} {}  {}", p.name, p.ty.name, p.doc);
     }
     let _ = writeln!(out, "  params:");
+    if !k.params_doc.is_empty() && !k.params_doc.starts_with("Parameters of `") {
+        for line in k.params_doc.lines() {
+            let _ = writeln!(out, "    {line}");
+        }
+    } else if let Some(rest) = k.params_doc.split_once(". ").map(|(_, r)| r) {
+        for line in rest.lines() {
+            let _ = writeln!(out, "    {line}");
+        }
+    }
     if k.params.is_empty() {
         let _ = writeln!(out, "    (none)");
     }

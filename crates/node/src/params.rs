@@ -125,25 +125,41 @@ pub(crate) fn parse<P: Params>(
     Ok(ParsedParams::new(p))
 }
 
-/// The closest candidate to `word` (Jaro-Winkler ≥ 0.8, or a small edit distance).
+/// The closest candidate to `word`, for "did you mean" hints: the smallest edit distance
+/// (at most a third of the word, at least 1), then the closest length, then the highest
+/// Jaro-Winkler similarity; or, failing that, a Jaro-Winkler similarity of at least 0.85.
 #[must_use]
 pub fn did_you_mean<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    let max_edits = (word.chars().count() / 3).max(1);
+    let by_edits = candidates
+        .iter()
+        .map(|c| {
+            let lev = strsim::levenshtein(word, c);
+            let len_diff = word.len().abs_diff(c.len());
+            (lev, len_diff, -strsim::jaro_winkler(word, c), *c)
+        })
+        .filter(|(lev, ..)| *lev <= max_edits)
+        .min_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
+    if let Some((.., c)) = by_edits {
+        return Some(c);
+    }
     candidates
         .iter()
-        .map(|c| (c, strsim_score(word, c)))
-        .filter(|(_, s)| *s >= 0.8)
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(c, _)| *c)
+        .map(|c| (strsim::jaro_winkler(word, c), *c))
+        .filter(|(s, _)| *s >= 0.85)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| c)
 }
 
-fn strsim_score(a: &str, b: &str) -> f64 {
-    let jw = strsim::jaro_winkler(a, b);
-    let lev = strsim::levenshtein(a, b);
-    if lev <= 2 && a.len().min(b.len()) >= 3 {
-        jw.max(0.85)
-    } else {
-        jw
-    }
+/// The doc comment of the parameter struct `P` itself.
+pub(crate) fn struct_doc<P: Params>() -> String {
+    let schema = schemars::schema_for!(P);
+    schema
+        .as_value()
+        .get("description")
+        .and_then(Json::as_str)
+        .unwrap_or("")
+        .to_string()
 }
 
 /// Documents the fields of `P` from its JSON schema and its `Default`.

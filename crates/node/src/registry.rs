@@ -78,6 +78,8 @@ pub struct NodeKind {
     pub outputs: Vec<PortSpec>,
     /// Documented parameters.
     pub params: Vec<ParamSpec>,
+    /// The parameter struct's own doc comment (how the parameters work together).
+    pub params_doc: String,
     parse: ParseFn,
     run: RunFn,
     reads: ReadsFn,
@@ -100,6 +102,7 @@ impl NodeKind {
             inputs: ports.inputs,
             outputs: ports.outputs,
             params: params::specs::<N::Params>(),
+            params_doc: params::struct_doc::<N::Params>(),
             parse: params::parse::<N::Params>,
             run: |p, io| N::run(p.get::<N::Params>(), io),
             reads: |p| N::reads(p.get::<N::Params>()),

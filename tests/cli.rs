@@ -1,0 +1,278 @@
+//! The command-line program end to end: run, check, nodes, cache, run records.
+
+mod common;
+use common::repo;
+use std::path::Path;
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_relievo");
+
+fn relievo(args: &[&str], cwd: &Path) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .env_remove("RELIEVO_CACHE")
+        .env_remove("RELIEVO_FAULT_SLOW_WRITE_MS")
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn project() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("graphs")).unwrap();
+    std::fs::copy(
+        repo().join("tests/fixtures/tiny.png"),
+        dir.path().join("tiny.png"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("graphs/g.ron"),
+        r#"Graph(nodes: {
+            "load": (kind: "image.load", params: (path: "../tiny.png")),
+            "small": (kind: "image.resize", params: (max_side: 6), inputs: {"image": "load.image"}),
+            "save": (kind: "image.save", params: (path: "../out/small.png"), inputs: {"image": "small.image"}),
+        })"#,
+    )
+    .unwrap();
+    dir
+}
+
+#[test]
+fn run_writes_outputs_and_a_second_run_is_cached() {
+    let p = project();
+    let o = relievo(&["run", "graphs/g.ron"], p.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("run: 3 computed, 0 cached, 0 failed"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(p.path().join("out/small.png").exists());
+    assert!(
+        p.path().join("graphs/.relievo/cache/objects").is_dir(),
+        "cache beside the graph"
+    );
+    let o = relievo(&["run", "graphs/g.ron"], p.path());
+    assert!(
+        stderr(&o).contains("run: 0 computed, 3 cached, 0 failed"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn set_overrides_a_parameter_without_editing_the_file() {
+    let p = project();
+    relievo(&["run", "graphs/g.ron"], p.path());
+    let o = relievo(
+        &[
+            "run",
+            "graphs/g.ron",
+            "--set",
+            "small.max_side=4",
+            "--set",
+            "save.bit_depth=16",
+        ],
+        p.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("run: 2 computed, 1 cached"),
+        "{}",
+        stderr(&o)
+    );
+    let png = std::fs::read(p.path().join("out/small.png")).unwrap();
+    assert_eq!(png[24], 16, "16-bit PNG (IHDR bit depth)");
+}
+
+#[test]
+fn cache_dir_can_be_moved() {
+    let p = project();
+    let o = Command::new(BIN)
+        .args(["run", "graphs/g.ron", "--quiet"])
+        .current_dir(p.path())
+        .env("RELIEVO_CACHE", p.path().join("elsewhere"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(p.path().join("elsewhere/objects").is_dir());
+    assert!(!p.path().join("graphs/.relievo/cache").exists());
+    let o = relievo(
+        &["run", "graphs/g.ron", "--quiet", "--cache", "c2"],
+        p.path(),
+    );
+    assert!(o.status.success());
+    assert!(p.path().join("c2/keys").is_dir());
+}
+
+#[test]
+fn every_run_writes_a_run_record() {
+    let p = project();
+    relievo(
+        &["run", "graphs/g.ron", "--set", "small.max_side=5"],
+        p.path(),
+    );
+    let runs: Vec<_> = std::fs::read_dir(p.path().join("graphs/.relievo/runs"))
+        .unwrap()
+        .flatten()
+        .collect();
+    assert_eq!(runs.len(), 1);
+    let rec: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(runs[0].path()).unwrap()).unwrap();
+    assert_eq!(rec["format"], 1);
+    assert_eq!(rec["relievo_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(rec["graph_hash"].as_str().unwrap().len(), 64);
+    assert_eq!(rec["overrides"][0], "small.max_side=5");
+    let nodes = rec["nodes"].as_array().unwrap();
+    assert_eq!(nodes.len(), 3);
+    let small = nodes.iter().find(|n| n["id"] == "small").unwrap();
+    assert_eq!(small["status"], "computed");
+    assert_eq!(small["params"]["max_side"], 5);
+    assert_eq!(
+        small["params"]["filter"], "Lanczos3",
+        "defaults are recorded"
+    );
+    assert_eq!(small["key"].as_str().unwrap().len(), 64);
+    assert!(small["wall_ms"].as_f64().unwrap() >= 0.0);
+    assert!(rec.get("git_commit").is_some());
+}
+
+#[test]
+fn check_validates_without_running() {
+    let p = project();
+    let o = relievo(&["check", "graphs/g.ron"], p.path());
+    assert!(o.status.success());
+    assert!(
+        stdout(&o).contains("ok (3 nodes, 2 edges)"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(
+        !p.path().join("graphs/.relievo").exists(),
+        "check runs nothing"
+    );
+}
+
+#[test]
+fn check_reports_errors_with_position_snippet_and_exit_code_2() {
+    let p = project();
+    std::fs::write(
+        p.path().join("graphs/bad.ron"),
+        "Graph(nodes: {\n  \"p\": (kind: \"image.lod\"),\n})",
+    )
+    .unwrap();
+    let o = relievo(&["check", "graphs/bad.ron"], p.path());
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("graphs/bad.ron:2:15: node `p`: unknown node kind `image.lod` (did you mean `image.load`?)"), "{e}");
+    assert!(
+        e.contains("2 │   \"p\": (kind: \"image.lod\"),"),
+        "snippet shown: {e}"
+    );
+}
+
+#[test]
+fn a_failing_node_exits_1_and_names_the_node() {
+    let p = project();
+    std::fs::write(
+        p.path().join("graphs/missing.ron"),
+        r#"Graph(nodes: {"load": (kind: "image.load", params: (path: "../nope.png"))})"#,
+    )
+    .unwrap();
+    let o = relievo(&["run", "graphs/missing.ron"], p.path());
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("FAILED") && e.contains("load") && e.contains("nope.png"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_corrupt_image_is_an_error_not_a_panic() {
+    let p = project();
+    std::fs::write(
+        p.path().join("tiny.png"),
+        b"\x89PNG\r\n\x1a\nthis is not really a png",
+    )
+    .unwrap();
+    let o = relievo(&["run", "graphs/g.ron"], p.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
+
+#[test]
+fn nodes_lists_kinds_with_ports_params_defaults_and_docs() {
+    let p = project();
+    let o = relievo(&["nodes"], p.path());
+    let s = stdout(&o);
+    for k in ["image.load", "image.save", "image.resize", "image.gray"] {
+        assert!(s.contains(&format!("{k} (version ")), "{k} missing");
+    }
+    let o = relievo(&["nodes", "image.save"], p.path());
+    let s = stdout(&o);
+    assert!(s.contains("bit_depth      u8 = 8"), "{s}");
+    assert!(s.contains("Bits per sample: 8 or 16."), "{s}");
+    assert!(s.contains("image          Image"), "{s}");
+    let o = relievo(&["nodes", "image.sav"], p.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("did you mean `image.save`?"));
+}
+
+#[test]
+fn cache_stats_and_gc() {
+    let p = project();
+    relievo(&["run", "graphs/g.ron"], p.path());
+    let o = relievo(&["cache", "stats", "graphs/g.ron"], p.path());
+    let s = stdout(&o);
+    assert!(s.contains("objects:     2"), "{s}");
+    let o = relievo(
+        &["cache", "gc", "graphs/g.ron", "--max-size", "0"],
+        p.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("removed 2 objects"), "{}", stdout(&o));
+    let o = relievo(&["run", "graphs/g.ron"], p.path());
+    assert!(
+        stderr(&o).contains("2 computed, 1 cached"),
+        "after gc the values are recomputed: {}",
+        stderr(&o)
+    );
+    let o = relievo(
+        &["cache", "gc", "graphs/g.ron", "--max-size", "lots"],
+        p.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn watch_cli_runs_a_pass_and_exits_when_told() {
+    let p = project();
+    let o = relievo(&["watch", "graphs/g.ron", "--max-passes", "1"], p.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("pass 1: 3 computed"), "{}", stderr(&o));
+}
+
+#[test]
+fn shipped_graphs_type_check() {
+    for entry in std::fs::read_dir(repo().join("graphs")).unwrap().flatten() {
+        let path = entry.path();
+        if path.extension().is_some_and(|e| e == "ron") {
+            let o = relievo(&["check", path.to_str().unwrap()], &repo());
+            assert!(o.status.success(), "{}: {}", path.display(), stderr(&o));
+            assert!(
+                !stdout(&o).contains("warning"),
+                "{}: {}",
+                path.display(),
+                stdout(&o)
+            );
+        }
+    }
+}
