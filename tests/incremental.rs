@@ -265,3 +265,41 @@ fn an_input_file_is_keyed_by_content_not_mtime() {
     std::fs::copy(common::repo().join("data/paintings/irises_small.png"), &img).unwrap();
     assert_eq!(sorted(h.run(src).computed()), ["gray", "load"]);
 }
+
+#[test]
+fn long_nodes_report_progress_to_the_reporter() {
+    use relievo::exec::{ExecOptions, Reporter, execute};
+    use relievo::graph::GraphNode;
+    use relievo::node::{Progress, ProgressSink};
+    use std::sync::{Arc, Mutex};
+
+    #[derive(Default)]
+    struct Rec(Arc<Mutex<Vec<(String, String, u64, u64, bool)>>>);
+    struct Sink(Arc<Mutex<Vec<(String, String, u64, u64, bool)>>>, usize);
+    impl ProgressSink for Sink {
+        fn set(&self, pos: u64) {
+            self.0.lock().unwrap()[self.1].3 = pos;
+        }
+        fn finish(&self) {
+            self.0.lock().unwrap()[self.1].4 = true;
+        }
+    }
+    impl Reporter for Rec {
+        fn progress(&self, node: &GraphNode, label: &str, total: u64) -> Progress {
+            let mut v = self.0.lock().unwrap();
+            v.push((node.id.clone(), label.to_string(), total, 0, false));
+            Progress::new(Box::new(Sink(self.0.clone(), v.len() - 1)))
+        }
+    }
+    let h = Harness::new();
+    let g = h
+        .load(r#"Graph(nodes: {"n": (kind: "test.source", params: (value: 25.0)), "s": (kind: "test.steps", inputs: {"x": "n.y"})})"#)
+        .unwrap();
+    let rec = Rec::default();
+    let r = execute(&g, &h.store, &ExecOptions::default(), &rec);
+    assert!(r.ok());
+    assert_eq!(
+        *rec.0.lock().unwrap(),
+        vec![("s".to_string(), "steps".to_string(), 25, 25, true)]
+    );
+}

@@ -112,10 +112,35 @@ impl Node for Fail {
     }
 }
 
+/// `test.steps`: reports progress over `x` steps, emits x.
+pub struct Steps;
+impl Node for Steps {
+    const KIND: &'static str = "test.steps";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Reports progress.";
+    type Params = relievo::node::NoParams;
+    fn ports(p: &mut Ports) {
+        p.input::<f64>("x", "steps").output::<f64>("y", "x");
+    }
+    fn run(_: &relievo::node::NoParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let x = *io.input::<f64>("x")?;
+        let bar = io.progress("steps", x as u64);
+        for _ in 0..x as u64 {
+            bar.inc(1);
+        }
+        io.set("y", x);
+        Ok(())
+    }
+}
+
 /// The standard registry plus the test kinds.
 pub fn registry() -> Registry {
     let mut r = relievo::registry();
-    r.add::<Source>().add::<Add>().add::<Floor>().add::<Fail>();
+    r.add::<Source>()
+        .add::<Add>()
+        .add::<Floor>()
+        .add::<Fail>()
+        .add::<Steps>();
     r
 }
 
