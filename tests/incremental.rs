@@ -303,3 +303,42 @@ fn long_nodes_report_progress_to_the_reporter() {
         vec![("s".to_string(), "steps".to_string(), 25, 25, true)]
     );
 }
+
+#[test]
+fn a_directory_input_is_keyed_by_every_file_in_it() {
+    use relievo_types::{Image, Stroke, StrokeSet};
+    // `strokes.load` declares its whole folder: editing one stroke PNG re-runs it, a hidden
+    // file does not.
+    let set = |alpha: f32| StrokeSet {
+        width: 4,
+        height: 3,
+        strokes: vec![Stroke {
+            id: 1,
+            layer: 0,
+            color: [200, 10, 30],
+            bbox: [1, 0, 3, 2],
+            alpha: vec![alpha, 1.0, 1.0, 0.0],
+        }],
+        labels: vec![0, 1, 1, 0, 0, 1, 0, 0, 0, 0, 0, 0],
+        painting: Image::filled(4, 3, 3, 0.5),
+    };
+    let h = Harness::new();
+    let dir = h.path().join("set");
+    relievo_nodes_strokes::folder::save_folder_fs(&set(1.0), &dir).unwrap();
+    let src = r#"Graph(nodes: {
+        "load": (kind: "strokes.load", params: (dir: "set")),
+        "m": (kind: "metrics.strokes", inputs: {"pred": "load.strokes", "truth": "load.strokes"}),
+    })"#;
+    assert_eq!(sorted(h.run(src).computed()), ["load", "m"]);
+    std::fs::write(dir.join(".DS_Store"), b"junk").unwrap();
+    assert!(
+        h.run(src).computed().is_empty(),
+        "hidden files are not inputs"
+    );
+    relievo_nodes_strokes::folder::save_folder_fs(&set(0.0), &dir).unwrap();
+    assert_eq!(
+        sorted(h.run(src).computed()),
+        ["load", "m"],
+        "a changed stroke re-runs its readers"
+    );
+}

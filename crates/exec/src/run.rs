@@ -419,6 +419,52 @@ fn write_record(
     Ok(path)
 }
 
+/// Content hash of a file, or of a directory: every regular file under it (recursively, sorted
+/// by relative path, hidden `.`-files skipped), each as (relative path, content hash).
+fn hash_path(path: &Path) -> Result<ContentHash, String> {
+    let meta =
+        std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if !meta.is_dir() {
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        return Ok(hash_bytes(&bytes));
+    }
+    fn walk(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) -> Result<(), String> {
+        let rd =
+            std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+        for entry in rd {
+            let entry = entry.map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+            if entry.file_name().to_string_lossy().starts_with('.') {
+                continue;
+            }
+            let p = entry.path();
+            if p.is_dir() {
+                walk(root, &p, out)?;
+            } else {
+                let rel = p
+                    .strip_prefix(root)
+                    .unwrap_or(&p)
+                    .to_string_lossy()
+                    .replace('\\', "/");
+                out.push((rel, p));
+            }
+        }
+        Ok(())
+    }
+    let mut files = Vec::new();
+    walk(path, path, &mut files)?;
+    files.sort();
+    let mut h = blake3::Hasher::new();
+    h.update(b"relievo-dir-v1\0");
+    for (rel, p) in files {
+        let bytes = std::fs::read(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+        h.update(&(rel.len() as u64).to_le_bytes());
+        h.update(rel.as_bytes());
+        h.update(hash_bytes(&bytes).0.as_slice());
+    }
+    Ok(ContentHash(*h.finalize().as_bytes()))
+}
+
 impl Run<'_> {
     /// Evaluates node `i` (its upstream nodes are done).
     fn evaluate(&self, i: usize) -> NodeReport {
@@ -455,9 +501,7 @@ impl Run<'_> {
         let mut reads: Vec<(&str, ContentHash)> = Vec::with_capacity(reads_written.len());
         for p in &reads_written {
             let path = self.graph.resolve(p);
-            let bytes =
-                std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            reads.push((p.as_str(), hash_bytes(&bytes)));
+            reads.push((p.as_str(), hash_path(&path)?));
         }
         Ok(node_key(
             node.kind.kind,

@@ -95,7 +95,8 @@ pub trait Node: Send + Sync + 'static {
     fn ports(ports: &mut Ports);
     /// Files the node reads, as written in its parameters (relative paths are resolved against
     /// the graph file's directory). The engine hashes their content into the cache key and the
-    /// watcher watches them.
+    /// watcher watches them. A directory stands for every file under it (recursively; hidden
+    /// `.`-files skipped).
     fn reads(_params: &Self::Params) -> Vec<String> {
         Vec::new()
     }

@@ -173,6 +173,12 @@ fn watch_set(files: &[PathBuf]) -> (BTreeSet<PathBuf>, BTreeSet<PathBuf>) {
     let mut names = BTreeSet::new();
     for f in files {
         let abs = absolute(f);
+        // A directory input: watch the directory itself, and count any file in it.
+        if abs.is_dir() {
+            let dir = abs.canonicalize().unwrap_or_else(|_| abs.clone());
+            names.insert(dir.clone());
+            dirs.insert(dir);
+        }
         if let Some(dir) = abs.parent() {
             let dir = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
             if let Some(name) = abs.file_name() {
@@ -207,7 +213,7 @@ fn relevant(
             (Some(d), Some(n)) => d.join(n),
             _ => p.clone(),
         };
-        if interesting.contains(&p) {
+        if interesting.contains(&p) || p.parent().is_some_and(|d| interesting.contains(d)) {
             hit = true;
             if !changed.contains(&p) {
                 changed.push(p);

@@ -1,0 +1,12 @@
+//! Stroke extraction metrics for relievo: how well a predicted [`relievo_types::StrokeSet`]
+//! matches a true one.
+//!
+//! [`evaluate`] computes every metric of [`StrokeMetrics`] from one pass over the two label
+//! maps ([`intersections`]) plus, for the alpha error, one pass over each predicted stroke's
+//! box; the `metrics.strokes` node ([`nodes`]) wraps it.
+
+pub mod nodes;
+pub mod strokes;
+
+pub use nodes::register;
+pub use strokes::{MetricsError, StrokeMetrics, evaluate, intersections};
