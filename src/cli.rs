@@ -36,6 +36,10 @@ pub enum Command {
         /// A node kind, e.g. `image.load`.
         kind: Option<String>,
     },
+    /// Stroke metrics of predicted stroke sets against the truth (one folder, or one
+    /// sub-folder per sample): valid and detection rate, mean IoU, pixel accuracy, alpha MSE,
+    /// F1 at IoU 0.5.
+    Eval(EvalArgs),
     /// Inspect or trim the cache.
     Cache {
         /// What to do with the cache.
@@ -94,6 +98,24 @@ pub struct WatchArgs {
     pub max_idle_s: Option<f64>,
 }
 
+/// Arguments of `eval`.
+#[derive(Args, Debug, Clone)]
+pub struct EvalArgs {
+    /// Predicted stroke-set folder (or a folder of sample folders).
+    pub pred: PathBuf,
+    /// True stroke-set folder (or a folder of sample folders with the same names).
+    pub truth: PathBuf,
+    /// Also write the per-sample metrics and their mean as JSON here.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write a contact sheet PNG (painting | truth | prediction, one row per sample).
+    #[arg(long, value_name = "FILE")]
+    pub contact_sheet: Option<PathBuf>,
+    /// Rows in the contact sheet at most.
+    #[arg(long, default_value_t = 16)]
+    pub sheet_rows: usize,
+}
+
 /// `cache` subcommands.
 #[derive(Subcommand, Debug)]
 pub enum CacheCommand {
@@ -128,6 +150,7 @@ pub fn main_with(cli: Cli, registry: &Registry) -> i32 {
         Command::Watch(a) => cmd_watch(&a, registry),
         Command::Check(a) => cmd_check(&a, registry),
         Command::Nodes { kind } => cmd_nodes(kind.as_deref(), registry),
+        Command::Eval(a) => cmd_eval(&a),
         Command::Cache { command } => cmd_cache(command),
     }
 }
@@ -393,6 +416,38 @@ fn cmd_nodes(kind: Option<&str>, registry: &Registry) -> i32 {
     }
     print!("{out}");
     0
+}
+
+fn cmd_eval(a: &EvalArgs) -> i32 {
+    use crate::eval;
+    let run = || -> Result<(), String> {
+        let pairs = eval::pairs(&a.pred, &a.truth)?;
+        let (rows, sets) = eval::run(&pairs)?;
+        if rows.len() == 1 {
+            print!("{}", rows[0].metrics);
+        } else {
+            print!("{}", eval::table(&rows));
+        }
+        if let Some(path) = &a.json {
+            let doc = serde_json::json!({ "samples": rows, "mean": eval::mean(&rows) });
+            let bytes = serde_json::to_vec_pretty(&doc).map_err(|e| e.to_string())?;
+            relievo_store::write_atomic(path, &bytes)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
+        if let Some(path) = &a.contact_sheet {
+            let png = eval::contact_sheet(&sets, 160, a.sheet_rows)?;
+            relievo_store::write_atomic(path, &png)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
+        Ok(())
+    };
+    match run() {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
+    }
 }
 
 fn cache_dir(a: &CacheArgs) -> PathBuf {

@@ -5,6 +5,7 @@
 //! same registry and call the same command functions as the binary.
 
 pub mod cli;
+pub mod eval;
 mod render;
 
 pub use relievo_exec as exec;

@@ -276,3 +276,85 @@ fn shipped_graphs_type_check() {
         }
     }
 }
+
+fn tiny_set(labels: Vec<u32>, ids: &[u32]) -> relievo_types::StrokeSet {
+    use relievo_types::{Image, Stroke, StrokeSet};
+    let (w, h) = (6u32, 4u32);
+    let strokes = ids
+        .iter()
+        .map(|&id| {
+            let alpha = (0..w * h)
+                .map(|i| if labels[i as usize] == id { 1.0 } else { 0.0 })
+                .collect();
+            Stroke {
+                id,
+                layer: 0,
+                color: [10 * id as u8, 0, 0],
+                bbox: [0, 0, w, h],
+                alpha,
+            }
+        })
+        .collect();
+    StrokeSet {
+        width: w,
+        height: h,
+        strokes,
+        labels,
+        painting: Image::filled(6, 4, 3, 0.25),
+    }
+}
+
+#[test]
+fn eval_prints_metrics_writes_json_and_a_contact_sheet() {
+    use relievo_nodes_strokes::folder::save_folder_fs;
+    let p = tempfile::tempdir().unwrap();
+    // Truth: left half stroke 1, right half stroke 2. Prediction a: perfect; b: one blob.
+    let truth: Vec<u32> = (0..24).map(|i| if i % 6 < 3 { 1 } else { 2 }).collect();
+    for s in ["a", "b"] {
+        save_folder_fs(
+            &tiny_set(truth.clone(), &[1, 2]),
+            &p.path().join("truth").join(s),
+        )
+        .unwrap();
+    }
+    save_folder_fs(&tiny_set(truth.clone(), &[1, 2]), &p.path().join("pred/a")).unwrap();
+    save_folder_fs(&tiny_set(vec![7; 24], &[7]), &p.path().join("pred/b")).unwrap();
+    let o = relievo(
+        &[
+            "eval",
+            "pred",
+            "truth",
+            "--json",
+            "m.json",
+            "--contact-sheet",
+            "sheet.png",
+        ],
+        p.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("mean"), "{out}");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(p.path().join("m.json")).unwrap()).unwrap();
+    assert_eq!(json["samples"][0]["mean_iou"], 1.0);
+    assert_eq!(
+        json["samples"][1]["valid_rate"], 0.0,
+        "a blob over two strokes is not valid"
+    );
+    assert_eq!(json["samples"][1]["mean_iou"], 0.5);
+    assert_eq!(json["mean"]["f1_at_05"], 0.5);
+    let sheet = std::fs::read(p.path().join("sheet.png")).unwrap();
+    assert_eq!(&sheet[1..4], b"PNG");
+    // A single pair of folders works too.
+    let o = relievo(&["eval", "pred/a", "truth/a"], p.path());
+    assert!(stdout(&o).contains("mean IoU"), "{}", stdout(&o));
+    // A missing prediction is named.
+    std::fs::remove_dir_all(p.path().join("pred/b")).unwrap();
+    let o = relievo(&["eval", "pred", "truth"], p.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no prediction for sample `b`"),
+        "{}",
+        stderr(&o)
+    );
+}
