@@ -1,0 +1,159 @@
+//! The graph node of this crate: `synth.paint`, a thin adapter over [`crate::paint`].
+
+use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_types::{Image, StrokeSet};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::augment::AugmentParams;
+use crate::library::StrokeLibrary;
+use crate::paint::PaintParams;
+
+/// Registers `synth.paint`.
+pub fn register(r: &mut Registry) {
+    r.add::<Paint>();
+}
+
+/// Which strokes `synth.paint` paints with.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Library {
+    /// The bundled real strokes and the standard procedural ones.
+    #[default]
+    Standard,
+    /// Only the bundled real strokes (scanned ink, oil).
+    Bundled,
+    /// Only the standard procedural strokes.
+    Procedural,
+}
+
+/// Parameters of `synth.paint`.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct PaintNodeParams {
+    /// Seed of every random choice (coverage target, strokes, light, augmentation).
+    pub seed: u64,
+    /// Stop when a random share in `[min, max]` of the canvas is covered (thesis: 0.7–1).
+    pub coverage: [f32; 2],
+    /// At most this many strokes are kept (0 = one per 8 pixels); strokes tried are capped at
+    /// four times this.
+    pub max_strokes: usize,
+    /// Stroke length as a share of the painting's longer side, `[min, max]`, log-uniform.
+    pub stroke_size: [f32; 2],
+    /// Direction towards the light `[x, y, z]` (x right, y down, z > 0 towards the viewer);
+    /// unset: random from the seed.
+    pub light: Option<[f32; 3]>,
+    /// Relief strength of the lighting (0 = flat, no shading).
+    pub relief: f32,
+    /// Apply data augmentation (flips, rotations, distortion, noise, hue shift).
+    pub augment: bool,
+    /// Which strokes to paint with.
+    pub library: Library,
+}
+
+impl Default for PaintNodeParams {
+    fn default() -> Self {
+        let p = PaintParams::default();
+        PaintNodeParams {
+            seed: 0,
+            coverage: p.coverage,
+            max_strokes: p.max_strokes,
+            stroke_size: p.stroke_size,
+            light: p.light,
+            relief: p.relief,
+            augment: false,
+            library: Library::Standard,
+        }
+    }
+}
+
+impl PaintNodeParams {
+    fn paint_params(&self) -> PaintParams {
+        PaintParams {
+            coverage: self.coverage,
+            max_strokes: self.max_strokes,
+            stroke_size: self.stroke_size,
+            light: self.light,
+            relief: self.relief,
+            augment: if self.augment {
+                AugmentParams::default()
+            } else {
+                AugmentParams::off()
+            },
+            ..PaintParams::default()
+        }
+    }
+}
+
+fn library(which: Library) -> &'static StrokeLibrary {
+    use std::sync::OnceLock;
+    static BUNDLED: OnceLock<StrokeLibrary> = OnceLock::new();
+    static PROCEDURAL: OnceLock<StrokeLibrary> = OnceLock::new();
+    match which {
+        Library::Standard => StrokeLibrary::standard(),
+        Library::Bundled => BUNDLED.get_or_init(StrokeLibrary::bundled),
+        Library::Procedural => PROCEDURAL.get_or_init(|| {
+            let (seed, n, range) = crate::library::STANDARD_PROCEDURAL;
+            StrokeLibrary::procedural(seed, n, range)
+        }),
+    }
+}
+
+/// `synth.paint`.
+pub struct Paint;
+impl Node for Paint {
+    const KIND: &'static str = "synth.paint";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Paints a scene stroke by stroke into a synthetic brush painting with exact ground truth.\n\
+        Thesis section 5.1, Algorithm 2: from a white canvas, each stroke goes where scene and \
+        canvas differ most, in the mean colour of that 3x3 neighbourhood, turned along the \
+        isophote (perpendicular to the Sobel gradient), and is kept only if it lowers the \
+        error, until a random 70-100 % of the canvas is covered. The height map adds each \
+        stroke's alpha after flattening the heights under it; the painting is lit from its \
+        normals. Optional augmentation keeps the ground truth exact.";
+    type Params = PaintNodeParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>("scene", "the image to paint (any channels; grey is replicated)")
+            .output::<Image>("painting", "the lit (and augmented) painting, linear RGB")
+            .output::<Image>("canvas", "the strokes over white before lighting, linear RGB")
+            .output::<Image>("edges", "1 on visible stroke boundaries, else 0; one channel")
+            .output::<Image>("height", "height map in stroke thicknesses; one channel")
+            .output::<StrokeSet>("strokes", "the strokes in paint order, full alphas, labels");
+    }
+    fn run(params: &PaintNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let scene = io.input::<Image>("scene")?;
+        let s = crate::paint(
+            scene,
+            library(params.library),
+            &params.paint_params(),
+            params.seed,
+        )?;
+        io.set("painting", s.painting);
+        io.set("canvas", s.canvas);
+        io.set("edges", s.edges);
+        io.set("height", s.height);
+        io.set("strokes", s.truth);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn registers_and_has_defaults() {
+        let mut r = Registry::new();
+        register(&mut r);
+        assert_eq!(r.names(), ["synth.paint"]);
+        let k = r.get("synth.paint").unwrap();
+        assert!(k.input("scene").is_some());
+        for o in ["painting", "canvas", "edges", "height", "strokes"] {
+            assert!(k.output(o).is_some(), "{o}");
+        }
+        PaintNodeParams::default().paint_params().validate().unwrap();
+        for l in [Library::Standard, Library::Bundled, Library::Procedural] {
+            assert!(!library(l).is_empty());
+        }
+    }
+}

@@ -1,0 +1,272 @@
+//! One training sample: Algorithm 2 end to end, and writing its images.
+
+use std::io;
+use std::path::Path;
+
+use relievo_nodes_image::io::{BitDepth, EncodeOptions, Transfer, encode_png};
+use relievo_types::{Image, Stroke, StrokeSet};
+use serde::Serialize;
+
+use crate::SynthError;
+use crate::augment::{Warp, photometric};
+use crate::library::StrokeLibrary;
+use crate::paint::{PaintParams, PaintStats, paint_strokes};
+use crate::render::{normalise, random_light, render};
+use crate::rng::{Rng, derive_seed, stream};
+use crate::scenes::{Scenes, to_rgb};
+use crate::truth::{edges, replay};
+
+/// A synthetic painting with its exact ground truth (the outputs of Algorithm 2, after line 21).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// The painting a network sees: the canvas lit from its height map, then photometrically
+    /// augmented (noise, salt and pepper, hue). Linear RGB.
+    pub painting: Image,
+    /// The canvas `C`: the strokes composited over white, before lighting and photometric
+    /// augmentation (after geometric augmentation). Linear RGB.
+    pub canvas: Image,
+    /// The edge map `E`: 1 on the visible boundaries of the strokes' hard masks, else 0.
+    /// One channel.
+    pub edges: Image,
+    /// The height map `H`, in stroke thicknesses (one stroke adds its alpha). One channel.
+    pub height: Image,
+    /// The strokes in paint order, with their full alphas (before later strokes covered
+    /// them), colours and the hard label map; `truth.painting` is [`Self::painting`].
+    /// A stroke's id is its paint order from 1 and `layer` is its paint order from 0.
+    /// Strokes fully hidden by later ones are kept (they are needed to reproduce the
+    /// canvas); their label area is 0.
+    pub truth: StrokeSet,
+    /// What the painting loop did.
+    pub stats: PaintStats,
+    /// Direction towards the light used for rendering.
+    pub light: [f32; 3],
+    /// Where the scene came from (`"input"` for [`paint`]).
+    pub scene: String,
+}
+
+/// Clean linear RGB samples of a scene: NaN → 0, clamped to `[0, 1]`.
+fn scene_samples(scene: &Image) -> Vec<f32> {
+    to_rgb(scene)
+        .as_slice()
+        .iter()
+        .map(|&v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) })
+        .collect()
+}
+
+fn image(w: usize, h: usize, c: usize, data: Vec<f32>) -> Image {
+    Image::from_vec(w, h, c, data).expect("sizes are consistent by construction")
+}
+
+/// Paints `scene` (Algorithm 2): the painting loop (lines 1–20), geometric augmentation, the
+/// replay of the kept strokes into canvas, labels, edges and heights, rendering under a light
+/// (line 21), photometric augmentation. Every random choice derives from `seed`.
+///
+/// The scene may have any channel count: grey is replicated to RGB, alpha is dropped; values
+/// are clamped to `[0, 1]`.
+///
+/// # Errors
+/// [`SynthError::EmptyLibrary`] and [`SynthError::Params`].
+pub fn paint(
+    scene: &Image,
+    lib: &StrokeLibrary,
+    params: &PaintParams,
+    seed: u64,
+) -> Result<Sample, SynthError> {
+    params.validate()?;
+    if lib.is_empty() {
+        return Err(SynthError::EmptyLibrary);
+    }
+    let (w, h) = (scene.width(), scene.height());
+    if u32::try_from(w).is_err() || u32::try_from(h).is_err() {
+        return Err(SynthError::Params(format!("scene of {w}x{h} is too large")));
+    }
+    let samples = scene_samples(scene);
+    let mut rng = Rng::derived(&[seed, stream::PAINT]);
+    let (strokes, stats) = paint_strokes(&samples, w, h, lib, params, &mut rng);
+
+    let aug = &params.augment;
+    let (strokes, w, h) = if aug.enabled {
+        let warp = Warp::draw(aug, &mut Rng::derived(&[seed, stream::GEOMETRY]), w, h);
+        let (dw, dh) = warp.size();
+        (warp.apply(&strokes), dw, dh)
+    } else {
+        (strokes, w, h)
+    };
+    if u32::try_from(strokes.len()).is_err() {
+        return Err(SynthError::Params("too many strokes for u32 ids".into()));
+    }
+    let r = replay(&strokes, w, h);
+    let e = edges(&r.labels, w, h);
+    let light = match params.light {
+        Some(l) => normalise(l),
+        None => random_light(&mut Rng::derived(&[seed, stream::LIGHT])),
+    };
+    let mut lit = render(&r.canvas, &r.height, w, h, light, params.relief, params.ambient);
+    if aug.enabled {
+        photometric(&mut lit, aug, &mut Rng::derived(&[seed, stream::PHOTO]));
+    }
+
+    let painting = image(w, h, 3, lit);
+    let truth = StrokeSet {
+        width: w as u32,
+        height: h as u32,
+        strokes: strokes
+            .into_iter()
+            .enumerate()
+            .map(|(k, s)| Stroke {
+                id: k as u32 + 1,
+                layer: k as u32,
+                color: s.color,
+                bbox: s.bbox.map(|v| v as u32),
+                alpha: s.alpha,
+            })
+            .collect(),
+        labels: r.labels,
+        painting: painting.clone(),
+    };
+    debug_assert!(truth.validate().is_ok(), "{:?}", truth.validate());
+    Ok(Sample {
+        painting,
+        canvas: image(w, h, 3, r.canvas),
+        edges: image(w, h, 1, e),
+        height: image(w, h, 1, r.height),
+        truth,
+        stats,
+        light,
+        scene: "input".to_owned(),
+    })
+}
+
+/// Sample `index` of the data set `seed`, `size × size` pixels, with default
+/// [`PaintParams`]: see [`sample_with`].
+///
+/// # Errors
+/// Those of [`sample_with`].
+pub fn sample(
+    index: u64,
+    seed: u64,
+    size: usize,
+    lib: &StrokeLibrary,
+    scenes: &Scenes,
+) -> Result<Sample, SynthError> {
+    sample_with(index, seed, size, lib, scenes, &PaintParams::default())
+}
+
+/// Sample `index` of the data set `seed`: a scene drawn from `scenes` (a random crop of an
+/// image, or a procedural scene), resampled to `size × size`, then [`paint`]ed. Everything
+/// derives from `(seed, index)` only, so a batch is the same bytes whatever the order or the
+/// number of threads that make it.
+///
+/// # Errors
+/// [`SynthError::Size`] when `size` is 0, and those of [`paint`].
+pub fn sample_with(
+    index: u64,
+    seed: u64,
+    size: usize,
+    lib: &StrokeLibrary,
+    scenes: &Scenes,
+    params: &PaintParams,
+) -> Result<Sample, SynthError> {
+    if size == 0 {
+        return Err(SynthError::Size(size));
+    }
+    params.validate()?;
+    if lib.is_empty() {
+        return Err(SynthError::EmptyLibrary);
+    }
+    let (name, scene) = scenes.draw(&mut Rng::derived(&[seed, index, stream::SCENE]), size)?;
+    let mut s = paint(&scene, lib, params, derive_seed(&[seed, index]))?;
+    s.scene = name;
+    Ok(s)
+}
+
+/// Contents of `height.json`.
+#[derive(Serialize)]
+struct HeightInfo {
+    /// `height = png_code / 65535 · scale`.
+    scale: f32,
+    unit: &'static str,
+    light: [f32; 3],
+    stats: PaintStats,
+    scene: String,
+}
+
+/// The files of a sample, `(name, bytes)`: `painting.png` (8-bit sRGB), `canvas.png` (8-bit
+/// sRGB), `edges.png` (8-bit grey, linear: 0 or 255), `height.png` (16-bit grey, linear,
+/// divided by its maximum) and `height.json` (`{"scale": max, …}`: multiply the normalised
+/// height by `scale` to get stroke thicknesses; also the light, the painting statistics and
+/// the scene). Deterministic: the same sample gives the same bytes.
+///
+/// # Errors
+/// [`SynthError::Image`] when encoding fails.
+pub fn encode_sample_images(sample: &Sample) -> Result<Vec<(&'static str, Vec<u8>)>, SynthError> {
+    let srgb8 = EncodeOptions::default();
+    let lin8 = EncodeOptions {
+        bit_depth: BitDepth::Eight,
+        transfer: Transfer::Linear,
+    };
+    let lin16 = EncodeOptions {
+        bit_depth: BitDepth::Sixteen,
+        transfer: Transfer::Linear,
+    };
+    let hmax = sample
+        .height
+        .as_slice()
+        .iter()
+        .copied()
+        .fold(0.0f32, f32::max);
+    let scale = if hmax > 0.0 { hmax } else { 1.0 };
+    let normalised = image(
+        sample.height.width(),
+        sample.height.height(),
+        1,
+        sample.height.as_slice().iter().map(|v| v / scale).collect(),
+    );
+    let info = HeightInfo {
+        scale,
+        unit: "stroke thickness (one stroke adds its alpha)",
+        light: sample.light,
+        stats: sample.stats,
+        scene: sample.scene.clone(),
+    };
+    let mut json = serde_json::to_vec_pretty(&info).expect("plain data serialises");
+    json.push(b'\n');
+    Ok(vec![
+        ("painting.png", encode_png(&sample.painting, &srgb8)?),
+        ("canvas.png", encode_png(&sample.canvas, &srgb8)?),
+        ("edges.png", encode_png(&sample.edges, &lin8)?),
+        ("height.png", encode_png(&normalised, &lin16)?),
+        ("height.json", json),
+    ])
+}
+
+/// Writes the files of [`encode_sample_images`] into `dir` through `write`, called once per
+/// file with its full path and bytes (so that a node can route writes through the engine's
+/// atomic writer). The strokes themselves are written by the stroke-set folder format.
+///
+/// # Errors
+/// Those of [`encode_sample_images`] (nothing is written then), and [`SynthError::Write`]
+/// naming the file when `write` fails.
+pub fn write_sample_images(
+    sample: &Sample,
+    dir: &Path,
+    write: &mut dyn FnMut(&Path, &[u8]) -> io::Result<()>,
+) -> Result<(), SynthError> {
+    for (name, bytes) in encode_sample_images(sample)? {
+        let path = dir.join(name);
+        write(&path, &bytes).map_err(|source| SynthError::Write { path, source })?;
+    }
+    Ok(())
+}
+
+/// [`write_sample_images`] with `std::fs`, creating `dir` first.
+///
+/// # Errors
+/// Those of [`write_sample_images`].
+pub fn write_sample_images_fs(sample: &Sample, dir: &Path) -> Result<(), SynthError> {
+    std::fs::create_dir_all(dir).map_err(|source| SynthError::Write {
+        path: dir.to_owned(),
+        source,
+    })?;
+    write_sample_images(sample, dir, &mut |p, b| std::fs::write(p, b))
+}

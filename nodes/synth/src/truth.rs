@@ -1,0 +1,128 @@
+//! Everything Algorithm 2 derives from the kept strokes, replayed in paint order: the canvas
+//! `C` (line 8), the hard labels, the height map `H` (lines 14–15) and the edge map `E`
+//! (lines 12–13).
+//!
+//! Replaying, rather than keeping what the painting loop accumulated, lets geometric
+//! augmentation warp the strokes and get every map from the warped strokes exactly.
+
+use crate::paint::{RawStroke, over, srgb_to_linear};
+
+/// Alpha above which a stroke owns a pixel (its hard mask).
+pub const HARD_ALPHA: f32 = 0.5;
+
+/// The maps of a replay.
+pub(crate) struct Replay {
+    /// Linear RGB, `w·h·3`.
+    pub canvas: Vec<f32>,
+    /// 0 = no stroke, else index + 1 of the topmost stroke with alpha > 0.5.
+    pub labels: Vec<u32>,
+    /// Height, in stroke thicknesses.
+    pub height: Vec<f32>,
+}
+
+/// Composites `strokes` in order over a white canvas (`C = α·colour + (1 − α)·C`, linear
+/// light), assigns each pixel to the topmost stroke whose alpha there exceeds
+/// [`HARD_ALPHA`], and builds the height map: for each stroke, the heights inside its hard
+/// mask `S` are set to their mean (`H[S] = Avg(H[S])`), then its alpha is added as its
+/// thickness (`H = H + ST`, `ST = SA`).
+pub(crate) fn replay(strokes: &[RawStroke], w: usize, h: usize) -> Replay {
+    let n = w * h;
+    let mut canvas = vec![1.0f32; n * 3];
+    let mut labels = vec![0u32; n];
+    let mut height = vec![0.0f32; n];
+    for (k, s) in strokes.iter().enumerate() {
+        let col = s.color.map(srgb_to_linear);
+        let [x0, y0, x1, y1] = s.bbox;
+        let bw = x1 - x0;
+        let (mut sum, mut count) = (0.0f64, 0usize);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let a = s.alpha[(y - y0) * bw + (x - x0)];
+                if a > HARD_ALPHA {
+                    sum += f64::from(height[y * w + x]);
+                    count += 1;
+                }
+            }
+        }
+        let mean = if count > 0 {
+            (sum / count as f64) as f32
+        } else {
+            0.0
+        };
+        let id = u32::try_from(k + 1).unwrap_or(u32::MAX);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let a = s.alpha[(y - y0) * bw + (x - x0)];
+                if a <= 0.0 {
+                    continue;
+                }
+                let i = y * w + x;
+                for c in 0..3 {
+                    canvas[i * 3 + c] = over(canvas[i * 3 + c], col[c], a);
+                }
+                if a > HARD_ALPHA {
+                    labels[i] = id;
+                    height[i] = mean;
+                }
+                height[i] += a;
+            }
+        }
+    }
+    Replay {
+        canvas,
+        labels,
+        height,
+    }
+}
+
+/// The edge map: 1 on every labelled pixel that has a 4-neighbour with another label
+/// (another stroke or no stroke), else 0. These are the boundaries of the strokes' visible
+/// hard masks: a boundary covered by a later stroke is gone from the label map, which is the
+/// "remove the overlapped edge on E" of line 13. The image border is not an edge.
+pub(crate) fn edges(labels: &[u32], w: usize, h: usize) -> Vec<f32> {
+    let mut e = vec![0.0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            let l = labels[i];
+            if l == 0 {
+                continue;
+            }
+            let differs = (x > 0 && labels[i - 1] != l)
+                || (x + 1 < w && labels[i + 1] != l)
+                || (y > 0 && labels[i - w] != l)
+                || (y + 1 < h && labels[i + w] != l);
+            if differs {
+                e[i] = 1.0;
+            }
+        }
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_overlapping_strokes() {
+        // 4×1 canvas; stroke 1 over x 0..3, stroke 2 over x 2..4.
+        let s1 = RawStroke {
+            bbox: [0, 0, 3, 1],
+            alpha: vec![1.0, 1.0, 1.0],
+            color: [0, 0, 0],
+        };
+        let s2 = RawStroke {
+            bbox: [2, 0, 4, 1],
+            alpha: vec![1.0, 0.4],
+            color: [255, 255, 255],
+        };
+        let r = replay(&[s1, s2], 4, 1);
+        assert_eq!(r.labels, vec![1, 1, 2, 0]);
+        assert_eq!(&r.canvas[..3], &[0.0, 0.0, 0.0]);
+        assert_eq!(&r.canvas[6..9], &[1.0, 1.0, 1.0]);
+        // Heights: stroke 1 gives 1 on x 0..3; stroke 2 flattens x 2 (mean 1) then adds.
+        assert_eq!(r.height, vec![1.0, 1.0, 2.0, 0.4]);
+        assert_eq!(edges(&r.labels, 4, 1), vec![0.0, 1.0, 1.0, 0.0]);
+    }
+}
