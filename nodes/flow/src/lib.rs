@@ -1,0 +1,195 @@
+//! Edge tangent flow and coherent lines for relievo (thesis §4.1.3 "Modified Layer
+//! Decomposition", after Kang, Lee and Chui, *Coherent Line Drawing*, NPAR 2007 — the
+//! thesis' reference [31]).
+//!
+//! - [`edge_tangent_flow`] (node `flow.etf`) builds the edge tangent flow field `t` of
+//!   **Eq. 4.4** from the Sobel gradient of the grey image, with the weights `w_s`, `w_m`,
+//!   `w_d` and the sign function `φ` of **Eq. 4.5**. Its result feeds `E_flow` (**Eq. 4.6**).
+//! - [`coherent_lines`] (node `flow.coherent_lines`) computes the coherent lines
+//!   `l_c(x) = FDoG(x, t, I)` of **Eq. 4.7**: a difference of Gaussians across the flow,
+//!   accumulated along the flow and thresholded to a binary image. The lines feed
+//!   `E_edge` (**Eq. 4.8**).
+//! - [`flow_preview`] draws a flow field for people (line integral convolution).
+//!
+//! # For consumers (the layer solver)
+//!
+//! - [`FlowField::tangents`]: per-pixel tangents `[t_x, t_y]`, unit or zero, row-major
+//!   (`index = y * width + x`), as `&[[f32; 2]]`; [`FlowField::magnitudes`]: `ĝ` in `[0, 1]`.
+//! - [`lines_mask`]: the `lines` image of [`coherent_lines`] as a row-major `Vec<bool>`,
+//!   `true` on a coherent-line pixel.
+//!
+//! # Conventions
+//!
+//! - Pixel coordinates: `x` to the right, `y` **down**, pixel centres at integer coordinates.
+//!   Vectors are `[x, y]`.
+//! - Input images are relievo [`Image`]s (linear light). Colour input is reduced to
+//!   luminance with [`relievo_nodes_image::gray::gray`]; by default the luminance is then
+//!   sRGB-encoded ([`relievo_nodes_image::srgb::oetf`]) so that the filters see the grey
+//!   values of the painting file, as in the thesis and Kang's implementation
+//!   (`srgb_encode` turns this off).
+//! - **Lines are 1.0**: the `lines` image is 1 channel, `1.0` on a line pixel (Kang's black
+//!   `H̃ = 0`) and `0.0` elsewhere, i.e. a mask of the lines. The `preview` image is the
+//!   picture people expect: `1.0` (white) background with `0.0` (black) lines.
+//! - Every filter is computed per output pixel from its inputs alone, in a fixed order,
+//!   in parallel over rows with rayon: results are bit-identical at any thread count.
+//!
+//! Bad input (NaN or infinite samples, inconsistent flow fields, parameters out of range)
+//! gives a [`FlowError`], never a panic. 1×1 images are fine (no gradient, no lines).
+
+pub mod etf;
+pub mod fdog;
+pub mod field;
+pub mod nodes;
+pub mod preview;
+mod trace;
+
+pub use etf::{EtfParams, edge_tangent_flow, initial_flow, refine_flow};
+pub use fdog::{FdogParams, coherent_lines, lines_mask, lines_preview};
+pub use field::{FieldError, FlowField};
+pub use nodes::register;
+pub use preview::flow_preview;
+
+use relievo_types::Image;
+use thiserror::Error;
+
+/// Largest absolute grey sample (after sRGB encoding and scaling) the filters accept; keeps
+/// every intermediate sum finite in `f32`.
+pub const MAX_SAMPLE: f32 = 1e15;
+
+/// Why a flow computation failed.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum FlowError {
+    /// An input sample is NaN or infinite.
+    #[error("grey sample at ({x}, {y}) is {value}, not a finite number")]
+    NonFinite {
+        /// Column.
+        x: usize,
+        /// Row.
+        y: usize,
+        /// The sample.
+        value: f32,
+    },
+    /// An input sample is finite but too large to filter (see [`MAX_SAMPLE`]).
+    #[error("grey sample at ({x}, {y}) is {value}, beyond ±{MAX_SAMPLE}")]
+    OutOfRange {
+        /// Column.
+        x: usize,
+        /// Row.
+        y: usize,
+        /// The sample (after encoding and scaling).
+        value: f32,
+    },
+    /// A parameter is outside its allowed range.
+    #[error("parameter `{name}` {message}")]
+    Param {
+        /// The parameter's field name.
+        name: &'static str,
+        /// What is wrong, e.g. "must be in 1..=32, got 0".
+        message: String,
+    },
+    /// The flow field is malformed.
+    #[error(transparent)]
+    Field(#[from] FieldError),
+    /// The flow field and the image have different sizes.
+    #[error("flow field is {flow_width}x{flow_height} but the image is {width}x{height}")]
+    SizeMismatch {
+        /// Image width.
+        width: usize,
+        /// Image height.
+        height: usize,
+        /// Flow field width.
+        flow_width: usize,
+        /// Flow field height.
+        flow_height: usize,
+    },
+}
+
+impl FlowError {
+    pub(crate) fn param(name: &'static str, message: impl Into<String>) -> Self {
+        FlowError::Param {
+            name,
+            message: message.into(),
+        }
+    }
+}
+
+/// Checks that `value` is finite and in `range`.
+pub(crate) fn check_f32(
+    name: &'static str,
+    value: f32,
+    range: std::ops::RangeInclusive<f32>,
+) -> Result<(), FlowError> {
+    if value.is_finite() && range.contains(&value) {
+        Ok(())
+    } else {
+        Err(FlowError::param(
+            name,
+            format!(
+                "must be in {}..={}, got {value}",
+                range.start(),
+                range.end()
+            ),
+        ))
+    }
+}
+
+/// Checks that `value` is in `range`.
+pub(crate) fn check_u32(
+    name: &'static str,
+    value: u32,
+    range: std::ops::RangeInclusive<u32>,
+) -> Result<(), FlowError> {
+    if range.contains(&value) {
+        Ok(())
+    } else {
+        Err(FlowError::param(
+            name,
+            format!(
+                "must be in {}..={}, got {value}",
+                range.start(),
+                range.end()
+            ),
+        ))
+    }
+}
+
+/// A one-channel grey raster, row-major.
+pub(crate) struct Grey {
+    pub w: usize,
+    pub h: usize,
+    pub data: Vec<f32>,
+}
+
+/// The grey samples the filters work on: luminance of `img`, sRGB-encoded when `srgb_encode`,
+/// times `scale`; checked finite and within [`MAX_SAMPLE`].
+pub(crate) fn prepare_grey(img: &Image, srgb_encode: bool, scale: f32) -> Result<Grey, FlowError> {
+    let g = relievo_nodes_image::gray::gray(img);
+    let (w, h) = (g.width(), g.height());
+    let mut data = g.as_slice().to_vec();
+    for (i, v) in data.iter_mut().enumerate() {
+        if !v.is_finite() {
+            return Err(FlowError::NonFinite {
+                x: i % w,
+                y: i / w,
+                value: *v,
+            });
+        }
+        if srgb_encode {
+            *v = relievo_nodes_image::srgb::oetf(*v);
+        }
+        *v *= scale;
+        if v.abs() > MAX_SAMPLE {
+            return Err(FlowError::OutOfRange {
+                x: i % w,
+                y: i / w,
+                value: *v,
+            });
+        }
+    }
+    Ok(Grey { w, h, data })
+}
+
+/// Unnormalised Gaussian `exp(−s² / 2σ²)`.
+pub(crate) fn gauss(s: f32, sigma: f32) -> f32 {
+    (-(s * s) / (2.0 * sigma * sigma)).exp()
+}
