@@ -133,7 +133,11 @@ impl Warp {
             rng.uniform(0.5, 2.0),
             rng.angle(),
         ];
-        let (dw, dh) = if quarter_turns % 2 == 1 { (h, w) } else { (w, h) };
+        let (dw, dh) = if quarter_turns % 2 == 1 {
+            (h, w)
+        } else {
+            (w, h)
+        };
         let zoom = if angle != 0.0 || amp > 0.0 {
             let (c, s) = (angle.abs().cos(), angle.abs().sin());
             let r = (dw as f32 / dh as f32).max(dh as f32 / dw as f32);
@@ -172,7 +176,10 @@ impl Warp {
         let (mut rx, mut ry) = (qx - self.dw as f32 / 2.0, qy - self.dh as f32 / 2.0);
         if self.angle != 0.0 || self.zoom != 1.0 {
             let (c, s) = (self.angle.cos(), self.angle.sin());
-            (rx, ry) = ((c * rx + s * ry) / self.zoom, (-s * rx + c * ry) / self.zoom);
+            (rx, ry) = (
+                (c * rx + s * ry) / self.zoom,
+                (-s * rx + c * ry) / self.zoom,
+            );
         }
         for _ in 0..self.quarter_turns {
             (rx, ry) = (ry, -rx);
@@ -201,10 +208,7 @@ impl Warp {
         }
         if self.angle != 0.0 || self.zoom != 1.0 {
             let (c, s) = (self.angle.cos(), self.angle.sin());
-            (rx, ry) = (
-                (c * rx - s * ry) * self.zoom,
-                (s * rx + c * ry) * self.zoom,
-            );
+            (rx, ry) = ((c * rx - s * ry) * self.zoom, (s * rx + c * ry) * self.zoom);
         }
         (rx + self.dw as f32 / 2.0, ry + self.dh as f32 / 2.0)
     }
@@ -239,8 +243,14 @@ impl Warp {
                     by1 = by1.max(py);
                 }
                 let clip = |v: f32, n: usize| v.clamp(0.0, n as f32) as usize;
-                let (dx0, dy0) = (clip((bx0 - pad).floor(), self.dw), clip((by0 - pad).floor(), self.dh));
-                let (dx1, dy1) = (clip((bx1 + pad).ceil(), self.dw), clip((by1 + pad).ceil(), self.dh));
+                let (dx0, dy0) = (
+                    clip((bx0 - pad).floor(), self.dw),
+                    clip((by0 - pad).floor(), self.dh),
+                );
+                let (dx1, dy1) = (
+                    clip((bx1 + pad).ceil(), self.dw),
+                    clip((by1 + pad).ceil(), self.dh),
+                );
                 if dx0 >= dx1 || dy0 >= dy1 {
                     return None;
                 }
@@ -354,7 +364,10 @@ mod tests {
                 let wp = warp(fx, fy, q, 0.1, 7, 5);
                 let (a, b) = wp.forward_affine(2.5, 1.5);
                 let (x, y) = wp.inverse(a, b);
-                assert!((x - 2.5).abs() < 1e-4 && (y - 1.5).abs() < 1e-4, "{q} {fx} {fy}");
+                assert!(
+                    (x - 2.5).abs() < 1e-4 && (y - 1.5).abs() < 1e-4,
+                    "{q} {fx} {fy}"
+                );
             }
         }
     }
@@ -364,7 +377,10 @@ mod tests {
         let wp = warp(false, false, 1, 0.0, 3, 2);
         let s = RawStroke {
             bbox: [0, 0, 3, 2],
-            alpha: vec![0.2, 0.4, 0.6, 0.8, 1.0, 0.0].into_iter().map(quantise_alpha).collect(),
+            alpha: vec![0.2, 0.4, 0.6, 0.8, 1.0, 0.0]
+                .into_iter()
+                .map(quantise_alpha)
+                .collect(),
             color: [1, 2, 3],
         };
         let out = wp.apply(std::slice::from_ref(&s));
@@ -397,6 +413,13 @@ mod tests {
             photometric(&mut px, &AugmentParams::default(), &mut Rng::new(seed));
             assert!(px.iter().all(|v| (0.0..=1.0).contains(v)));
         }
-        assert!(AugmentParams { distortion: 0.5, ..AugmentParams::default() }.validate().is_err());
+        assert!(
+            AugmentParams {
+                distortion: 0.5,
+                ..AugmentParams::default()
+            }
+            .validate()
+            .is_err()
+        );
     }
 }

@@ -9,7 +9,7 @@
 //! | lines 12–15: edge map `E`, thickness `ST = SA`, `H[S] = Avg(H[S]); H = H + ST` | derived from the kept strokes (`truth.rs`), see [`Sample`] |
 //! | line 21: rendering under a light | Lambert + ambient from the normals of `H` ([`PaintParams::light`], [`PaintParams::relief`]) |
 //! | line 21: data augmentation (Fig. 5.5) | [`AugmentParams`]: geometric ones warp every stroke, photometric ones the painting only |
-//! | a data set of many paintings | [`sample`] / [`sample_with`]: sample `index` of data set `seed`, identical bytes at any thread count |
+//! | a data set of many paintings | [`sample`] / [`sample_with`]: sample `index` of data set `seed`, identical bytes at any thread count; [`Dataset`] writes sample folders ([`encode_sample`]) atomically and resumably |
 //!
 //! # Conventions
 //! - Images are linear light ([`relievo_types::Image`]); stroke colours are 8-bit sRGB, and
@@ -24,6 +24,7 @@
 //!   and, for [`sample`], the index; nothing depends on thread count or scheduling.
 
 mod augment;
+mod dataset;
 mod library;
 mod nodes;
 mod paint;
@@ -37,12 +38,13 @@ mod truth;
 use std::path::{Path, PathBuf};
 
 pub use augment::AugmentParams;
+pub use dataset::{Dataset, FORMAT, Origin, Outcome, Summary, TEMP_PREFIX, sample_dir_name};
 pub use library::{STANDARD_PROCEDURAL, StrokeLibrary, StrokeTemplate};
 pub use nodes::{Library, Paint, PaintNodeParams, register};
 pub use paint::{PaintParams, PaintStats, StopReason, srgb_to_linear};
 pub use sample::{
-    Sample, encode_sample_images, paint, sample, sample_with, write_sample_images,
-    write_sample_images_fs,
+    CANVAS_FILE, EDGES_FILE, HEIGHT_FILE, SAMPLE_FILE, Sample, encode_sample, paint, sample,
+    sample_with, write_sample,
 };
 pub use scenes::Scenes;
 pub use truth::HARD_ALPHA;
@@ -91,6 +93,9 @@ pub enum SynthError {
     /// An image cannot be resampled.
     #[error(transparent)]
     Resize(#[from] relievo_nodes_image::resize::ResizeError),
+    /// The ground-truth stroke set cannot be written.
+    #[error(transparent)]
+    Strokes(#[from] relievo_nodes_strokes::folder::StrokesIoError),
     /// An image cannot be built.
     #[error(transparent)]
     Shape(#[from] relievo_types::ImageError),

@@ -10,6 +10,7 @@ use relievo_types::Image;
 
 use crate::SynthError;
 use crate::procedural;
+use crate::rng::Fnv;
 
 /// One stroke of the library: a rectangle of opacity (thesis Fig. 5.6), with what placing it
 /// needs — its principal axis (to turn it along the scene's isophotes), its length along that
@@ -111,7 +112,12 @@ impl StrokeTemplate {
             let mut next = Array2::<f32>::zeros((nh, nw));
             for ((y, x), v) in next.indexed_iter_mut() {
                 let mut s = 0.0;
-                for (yy, xx) in [(2 * y, 2 * x), (2 * y, 2 * x + 1), (2 * y + 1, 2 * x), (2 * y + 1, 2 * x + 1)] {
+                for (yy, xx) in [
+                    (2 * y, 2 * x),
+                    (2 * y, 2 * x + 1),
+                    (2 * y + 1, 2 * x),
+                    (2 * y + 1, 2 * x + 1),
+                ] {
                     if yy < lh && xx < lw {
                         s += last[[yy, xx]];
                     }
@@ -317,8 +323,7 @@ impl StrokeLibrary {
     pub fn load_dir(dir: &Path) -> Result<Self, SynthError> {
         let mut files = Vec::new();
         list_files(dir, &mut files, &|p| {
-            p.extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+            p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))
         })?;
         if files.is_empty() {
             return Err(SynthError::NoImages(dir.to_owned()));
@@ -411,6 +416,22 @@ impl StrokeLibrary {
     pub fn templates(&self) -> &[StrokeTemplate] {
         &self.templates
     }
+
+    /// A 64-bit fingerprint of the templates (names and alpha maps, in order; FNV-1a):
+    /// libraries that paint differently have different fingerprints (up to hash collisions).
+    #[must_use]
+    pub fn fingerprint(&self) -> u64 {
+        let mut h = Fnv::new();
+        h.u64(self.templates.len() as u64);
+        for t in &self.templates {
+            let a = t.alpha();
+            h.str(&t.name)
+                .u64(a.dim().0 as u64)
+                .u64(a.dim().1 as u64)
+                .f32s(a.as_slice().expect("standard layout"));
+        }
+        h.finish()
+    }
 }
 
 /// Files under `dir` (recursively) accepted by `keep`, sorted.
@@ -443,10 +464,18 @@ mod tests {
     fn bundled_list_matches_the_data_folder() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/brushes");
         let mut files = Vec::new();
-        list_files(&dir, &mut files, &|p| p.extension().is_some_and(|e| e == "png")).unwrap();
+        list_files(&dir, &mut files, &|p| {
+            p.extension().is_some_and(|e| e == "png")
+        })
+        .unwrap();
         let names: Vec<String> = files
             .iter()
-            .map(|f| f.strip_prefix(&dir).unwrap().to_string_lossy().replace('\\', "/"))
+            .map(|f| {
+                f.strip_prefix(&dir)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/")
+            })
             .collect();
         let bundled: Vec<&str> = BUNDLED.iter().map(|b| b.0).collect();
         assert_eq!(names, bundled);
@@ -513,6 +542,23 @@ mod tests {
         let e = StrokeLibrary::load_dir(d.path()).unwrap_err();
         assert!(e.to_string().contains("x.png"), "{e}");
         assert!(StrokeLibrary::load_dir(&d.path().join("missing")).is_err());
+    }
+
+    #[test]
+    fn fingerprint_follows_the_content() {
+        let a = StrokeLibrary::procedural(3, 4, (16, 24));
+        assert_eq!(
+            a.fingerprint(),
+            StrokeLibrary::procedural(3, 4, (16, 24)).fingerprint()
+        );
+        assert_ne!(
+            a.fingerprint(),
+            StrokeLibrary::procedural(3, 5, (16, 24)).fingerprint()
+        );
+        assert_ne!(
+            a.fingerprint(),
+            StrokeLibrary::procedural(4, 4, (16, 24)).fingerprint()
+        );
     }
 
     #[test]

@@ -113,12 +113,21 @@ impl Node for Paint {
         normals. Optional augmentation keeps the ground truth exact.";
     type Params = PaintNodeParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("scene", "the image to paint (any channels; grey is replicated)")
-            .output::<Image>("painting", "the lit (and augmented) painting, linear RGB")
-            .output::<Image>("canvas", "the strokes over white before lighting, linear RGB")
-            .output::<Image>("edges", "1 on visible stroke boundaries, else 0; one channel")
-            .output::<Image>("height", "height map in stroke thicknesses; one channel")
-            .output::<StrokeSet>("strokes", "the strokes in paint order, full alphas, labels");
+        p.input::<Image>(
+            "scene",
+            "the image to paint (any channels; grey is replicated)",
+        )
+        .output::<Image>("painting", "the lit (and augmented) painting, linear RGB")
+        .output::<Image>(
+            "canvas",
+            "the strokes over white before lighting, linear RGB",
+        )
+        .output::<Image>(
+            "edges",
+            "1 on visible stroke boundaries, else 0; one channel",
+        )
+        .output::<Image>("height", "height map in stroke thicknesses; one channel")
+        .output::<StrokeSet>("strokes", "the strokes in paint order, full alphas, labels");
     }
     fn run(params: &PaintNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let scene = io.input::<Image>("scene")?;
@@ -151,7 +160,10 @@ mod tests {
         for o in ["painting", "canvas", "edges", "height", "strokes"] {
             assert!(k.output(o).is_some(), "{o}");
         }
-        PaintNodeParams::default().paint_params().validate().unwrap();
+        PaintNodeParams::default()
+            .paint_params()
+            .validate()
+            .unwrap();
         for l in [Library::Standard, Library::Bundled, Library::Procedural] {
             assert!(!library(l).is_empty());
         }

@@ -32,6 +32,7 @@ use crate::SynthError;
 use crate::augment::AugmentParams;
 use crate::library::{StrokeLibrary, StrokeTemplate, bilinear};
 use crate::rng::Rng;
+use relievo_nodes_strokes::folder::MAX_STROKE_ID;
 
 /// Parameters of [`crate::paint`]: the painting loop (Algorithm 2), the lighting (line 21,
 /// rendering) and the augmentation (line 21, data augmentation).
@@ -48,7 +49,8 @@ pub struct PaintParams {
     /// log-uniform in `[min, max]`. (The thesis does not resize its strokes; a library of
     /// 64-pixel strokes needs scaling to paint images of any size.)
     pub stroke_size: [f32; 2],
-    /// At most this many strokes are kept; 0 = one per 8 pixels.
+    /// At most this many strokes are kept; 0 = one per 8 pixels, at least 64 and at most
+    /// 65535 (the most a stroke-set folder's 16-bit `labels.png` can name).
     pub max_strokes: usize,
     /// At most this many strokes are tried; 0 = four times `max_strokes`.
     pub max_tries: usize,
@@ -435,7 +437,9 @@ fn mean3x3(scene: &[f32], w: usize, h: usize, x: usize, y: usize) -> [f32; 3] {
 
 /// 8-bit sRGB code of a linear value.
 fn to_code(v: f32) -> u8 {
-    (srgb::oetf(v.clamp(0.0, 1.0)) * 255.0).round().clamp(0.0, 255.0) as u8
+    (srgb::oetf(v.clamp(0.0, 1.0)) * 255.0)
+        .round()
+        .clamp(0.0, 255.0) as u8
 }
 
 /// Algorithm 2, lines 1–20, on a linear RGB scene (`w·h·3` samples in `[0, 1]`): the kept
@@ -463,7 +467,7 @@ pub(crate) fn paint_strokes(
         tiles.rebuild(t, &st);
     }
     let max_strokes = if p.max_strokes == 0 {
-        (n / 8).max(64)
+        (n / 8).clamp(64, MAX_STROKE_ID as usize)
     } else {
         p.max_strokes
     };
@@ -541,7 +545,11 @@ pub(crate) fn paint_strokes(
                 if a > 0.0 {
                     let i = y * w + x;
                     let c = &st.canvas[i * 3..i * 3 + 3];
-                    let nc = [over(c[0], col[0], a), over(c[1], col[1], a), over(c[2], col[2], a)];
+                    let nc = [
+                        over(c[0], col[0], a),
+                        over(c[1], col[1], a),
+                        over(c[2], col[2], a),
+                    ];
                     before += f64::from(st.err[i]);
                     after += f64::from(dist2(&scene[i * 3..i * 3 + 3], &nc));
                     painted += 1;
@@ -562,8 +570,8 @@ pub(crate) fn paint_strokes(
                 let a = alpha[(y - y0) * bw + (x - x0)];
                 if a > 0.0 {
                     let i = y * w + x;
-                    for k in 0..3 {
-                        st.canvas[i * 3 + k] = over(st.canvas[i * 3 + k], col[k], a);
+                    for (c, &v) in st.canvas[i * 3..i * 3 + 3].iter_mut().zip(&col) {
+                        *c = over(*c, v, a);
                     }
                     st.err[i] = dist2(&scene[i * 3..i * 3 + 3], &st.canvas[i * 3..i * 3 + 3]);
                     let was = st.acc[i] > p.covered_alpha;
@@ -638,9 +646,21 @@ mod tests {
 
     #[test]
     fn ties_prefer_uncovered_then_lower_index() {
-        let a = Cand { err: 1.0, uncovered: false, idx: 3 };
-        let b = Cand { err: 1.0, uncovered: true, idx: 9 };
-        let c = Cand { err: 1.0, uncovered: true, idx: 4 };
+        let a = Cand {
+            err: 1.0,
+            uncovered: false,
+            idx: 3,
+        };
+        let b = Cand {
+            err: 1.0,
+            uncovered: true,
+            idx: 9,
+        };
+        let c = Cand {
+            err: 1.0,
+            uncovered: true,
+            idx: 4,
+        };
         assert!(better(b, a));
         assert!(better(c, b));
         assert!(!better(a, c));
@@ -651,7 +671,9 @@ mod tests {
     #[test]
     fn sobel_of_a_ramp() {
         let (w, h) = (5, 4);
-        let scene: Vec<f32> = (0..w * h).flat_map(|i| [((i % w) as f32) * 0.1; 3]).collect();
+        let scene: Vec<f32> = (0..w * h)
+            .flat_map(|i| [((i % w) as f32) * 0.1; 3])
+            .collect();
         let (gx, gy) = sobel(&scene, w, h);
         assert!((gx[w + 2] - 0.8).abs() < 1e-5, "{}", gx[w + 2]);
         assert!(gy[w + 2].abs() < 1e-6);

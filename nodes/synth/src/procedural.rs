@@ -125,7 +125,10 @@ fn render(kind: Kind, rng: &mut Rng, side: usize) -> Array2<f32> {
                 let end = ((1.0 - t) / end_taper).clamp(0.0, 1.0).powf(0.6);
                 start * end.max(0.15)
             }
-            Kind::Round => (t.powf(1.0 / skew) * std::f32::consts::PI).sin().max(0.0).powf(0.6),
+            Kind::Round => (t.powf(1.0 / skew) * std::f32::consts::PI)
+                .sin()
+                .max(0.0)
+                .powf(0.6),
             Kind::C | Kind::S => (t * std::f32::consts::PI).sin().max(0.0).powf(0.8),
         };
         let wobble = 1.0 + press * (std::f32::consts::TAU * press_freq * t + press_phase).sin();
@@ -227,7 +230,12 @@ mod tests {
         for i in 0..10 {
             let t = template(11, i, 20, 48);
             let a = t.alpha();
-            assert!(a.dim().0.max(a.dim().1) <= 48, "{} is {:?}", t.name(), a.dim());
+            assert!(
+                a.dim().0.max(a.dim().1) <= 48,
+                "{} is {:?}",
+                t.name(),
+                a.dim()
+            );
             let solid = a.iter().filter(|&&v| v > 0.5).count();
             assert!(solid > 10, "{} has {solid} solid pixels", t.name());
             assert!(t.length() > 8.0, "{}", t.name());

@@ -22,6 +22,40 @@ pub(crate) fn derive_seed(parts: &[u64]) -> u64 {
     h
 }
 
+/// FNV-1a, 64 bits: a fixed, dependency-free content fingerprint (of a stroke library, of a
+/// set of scenes) recorded with every data-set sample; not for security.
+#[derive(Clone, Debug)]
+pub(crate) struct Fnv(u64);
+
+impl Fnv {
+    pub fn new() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    pub fn bytes(&mut self, b: &[u8]) -> &mut Self {
+        for &x in b {
+            self.0 = (self.0 ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        self
+    }
+    /// A length-prefixed string, so that `("ab", "c")` and `("a", "bc")` differ.
+    pub fn str(&mut self, s: &str) -> &mut Self {
+        self.u64(s.len() as u64).bytes(s.as_bytes())
+    }
+    pub fn u64(&mut self, v: u64) -> &mut Self {
+        self.bytes(&v.to_le_bytes())
+    }
+    pub fn f32s(&mut self, v: &[f32]) -> &mut Self {
+        self.u64(v.len() as u64);
+        for x in v {
+            self.bytes(&x.to_bits().to_le_bytes());
+        }
+        self
+    }
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
 /// Stream numbers, so that the random choices of one stage do not shift those of another.
 pub(crate) mod stream {
     pub const SCENE: u64 = 1;
@@ -132,6 +166,16 @@ mod tests {
         assert_eq!(v, (0..3).map(|_| r2.next_u64()).collect::<Vec<_>>());
         assert_ne!(derive_seed(&[1, 2]), derive_seed(&[2, 1]));
         assert_ne!(derive_seed(&[0]), derive_seed(&[0, 0]));
+    }
+
+    #[test]
+    fn fnv_matches_the_reference_and_separates_fields() {
+        // FNV-1a 64 of "a" (reference value).
+        assert_eq!(Fnv::new().bytes(b"a").finish(), 0xaf63_dc4c_8601_ec8c);
+        assert_ne!(
+            Fnv::new().str("ab").str("c").finish(),
+            Fnv::new().str("a").str("bc").finish()
+        );
     }
 
     #[test]

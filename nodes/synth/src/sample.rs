@@ -4,11 +4,13 @@ use std::io;
 use std::path::Path;
 
 use relievo_nodes_image::io::{BitDepth, EncodeOptions, Transfer, encode_png};
+use relievo_nodes_strokes::folder::encode_folder;
 use relievo_types::{Image, Stroke, StrokeSet};
 use serde::Serialize;
 
 use crate::SynthError;
 use crate::augment::{Warp, photometric};
+use crate::dataset::Origin;
 use crate::library::StrokeLibrary;
 use crate::paint::{PaintParams, PaintStats, paint_strokes};
 use crate::render::{normalise, random_light, render};
@@ -101,7 +103,15 @@ pub fn paint(
         Some(l) => normalise(l),
         None => random_light(&mut Rng::derived(&[seed, stream::LIGHT])),
     };
-    let mut lit = render(&r.canvas, &r.height, w, h, light, params.relief, params.ambient);
+    let mut lit = render(
+        &r.canvas,
+        &r.height,
+        w,
+        h,
+        light,
+        params.relief,
+        params.ambient,
+    );
     if aug.enabled {
         photometric(&mut lit, aug, &mut Rng::derived(&[seed, stream::PHOTO]));
     }
@@ -180,26 +190,49 @@ pub fn sample_with(
     Ok(s)
 }
 
-/// Contents of `height.json`.
+/// Name of the file that describes a sample folder (height scale, light, statistics, scene
+/// and, for a data-set sample, its [`Origin`]).
+pub const SAMPLE_FILE: &str = "sample.json";
+/// Name of the canvas file (the strokes composited over white, before lighting).
+pub const CANVAS_FILE: &str = "canvas.png";
+/// Name of the edge map file.
+pub const EDGES_FILE: &str = "edges.png";
+/// Name of the height map file.
+pub const HEIGHT_FILE: &str = "height.png";
+
+/// Contents of `sample.json`.
 #[derive(Serialize)]
-struct HeightInfo {
-    /// `height = png_code / 65535 · scale`.
-    scale: f32,
-    unit: &'static str,
+struct SampleInfo<'a> {
+    /// `height = png_code / 65535 · height_scale`.
+    height_scale: f32,
+    height_unit: &'static str,
     light: [f32; 3],
     stats: PaintStats,
-    scene: String,
+    scene: &'a str,
+    origin: Option<&'a Origin>,
 }
 
-/// The files of a sample, `(name, bytes)`: `painting.png` (8-bit sRGB), `canvas.png` (8-bit
-/// sRGB), `edges.png` (8-bit grey, linear: 0 or 255), `height.png` (16-bit grey, linear,
-/// divided by its maximum) and `height.json` (`{"scale": max, …}`: multiply the normalised
-/// height by `scale` to get stroke thicknesses; also the light, the painting statistics and
-/// the scene). Deterministic: the same sample gives the same bytes.
+/// The files of a sample folder, `(name, bytes)`, in writing order:
+///
+/// | file | content |
+/// |---|---|
+/// | `canvas.png` | the canvas `C` before lighting (8-bit sRGB) |
+/// | `edges.png` | the edge map `E` (8-bit grey, linear: 0 or 255) |
+/// | `height.png` | the height map `H` divided by its maximum (16-bit grey, linear) |
+/// | `stroke_00001.png` …, `labels.png`, `painting.png`, `overlay.png`, `manifest.json` | the ground-truth stroke set in the stroke-set folder format of `relievo-nodes-strokes` (`painting.png` is the lit, augmented painting, 16-bit sRGB) |
+/// | `sample.json` | `height_scale` (multiply the normalised height by it to get stroke thicknesses), the light, the painting statistics, the scene and `origin` |
+///
+/// So a sample folder is a stroke-set folder (`strokes.load`, `relievo eval` read it) with
+/// the other maps of Algorithm 2 beside it. Deterministic: the same sample gives the same
+/// bytes.
 ///
 /// # Errors
-/// [`SynthError::Image`] when encoding fails.
-pub fn encode_sample_images(sample: &Sample) -> Result<Vec<(&'static str, Vec<u8>)>, SynthError> {
+/// [`SynthError::Image`] when encoding fails, [`SynthError::Strokes`] when the stroke set
+/// cannot be written (more than 65535 strokes).
+pub fn encode_sample(
+    sample: &Sample,
+    origin: Option<&Origin>,
+) -> Result<Vec<(String, Vec<u8>)>, SynthError> {
     let srgb8 = EncodeOptions::default();
     let lin8 = EncodeOptions {
         bit_depth: BitDepth::Eight,
@@ -222,51 +255,42 @@ pub fn encode_sample_images(sample: &Sample) -> Result<Vec<(&'static str, Vec<u8
         1,
         sample.height.as_slice().iter().map(|v| v / scale).collect(),
     );
-    let info = HeightInfo {
-        scale,
-        unit: "stroke thickness (one stroke adds its alpha)",
+    let mut files = vec![
+        (CANVAS_FILE.to_owned(), encode_png(&sample.canvas, &srgb8)?),
+        (EDGES_FILE.to_owned(), encode_png(&sample.edges, &lin8)?),
+        (HEIGHT_FILE.to_owned(), encode_png(&normalised, &lin16)?),
+    ];
+    files.extend(encode_folder(&sample.truth)?);
+    let info = SampleInfo {
+        height_scale: scale,
+        height_unit: "stroke thickness (one stroke adds its alpha)",
         light: sample.light,
         stats: sample.stats,
-        scene: sample.scene.clone(),
+        scene: &sample.scene,
+        origin,
     };
     let mut json = serde_json::to_vec_pretty(&info).expect("plain data serialises");
     json.push(b'\n');
-    Ok(vec![
-        ("painting.png", encode_png(&sample.painting, &srgb8)?),
-        ("canvas.png", encode_png(&sample.canvas, &srgb8)?),
-        ("edges.png", encode_png(&sample.edges, &lin8)?),
-        ("height.png", encode_png(&normalised, &lin16)?),
-        ("height.json", json),
-    ])
+    files.push((SAMPLE_FILE.to_owned(), json));
+    Ok(files)
 }
 
-/// Writes the files of [`encode_sample_images`] into `dir` through `write`, called once per
-/// file with its full path and bytes (so that a node can route writes through the engine's
-/// atomic writer). The strokes themselves are written by the stroke-set folder format.
+/// Writes the files of [`encode_sample`] into `dir` through `write`, called once per file
+/// with its full path and bytes (so that a caller can route writes through its own atomic
+/// writer).
 ///
 /// # Errors
-/// Those of [`encode_sample_images`] (nothing is written then), and [`SynthError::Write`]
-/// naming the file when `write` fails.
-pub fn write_sample_images(
+/// Those of [`encode_sample`] (nothing is written then), and [`SynthError::Write`] naming the
+/// file when `write` fails.
+pub fn write_sample(
     sample: &Sample,
+    origin: Option<&Origin>,
     dir: &Path,
     write: &mut dyn FnMut(&Path, &[u8]) -> io::Result<()>,
 ) -> Result<(), SynthError> {
-    for (name, bytes) in encode_sample_images(sample)? {
+    for (name, bytes) in encode_sample(sample, origin)? {
         let path = dir.join(name);
         write(&path, &bytes).map_err(|source| SynthError::Write { path, source })?;
     }
     Ok(())
-}
-
-/// [`write_sample_images`] with `std::fs`, creating `dir` first.
-///
-/// # Errors
-/// Those of [`write_sample_images`].
-pub fn write_sample_images_fs(sample: &Sample, dir: &Path) -> Result<(), SynthError> {
-    std::fs::create_dir_all(dir).map_err(|source| SynthError::Write {
-        path: dir.to_owned(),
-        source,
-    })?;
-    write_sample_images(sample, dir, &mut |p, b| std::fs::write(p, b))
 }

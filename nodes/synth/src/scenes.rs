@@ -12,7 +12,7 @@ use relievo_types::Image;
 
 use crate::SynthError;
 use crate::library::list_files;
-use crate::rng::Rng;
+use crate::rng::{Fnv, Rng};
 
 /// The paintings of `data/paintings/`, compiled in.
 const BUNDLED: &[(&str, &[u8])] = &[
@@ -139,7 +139,11 @@ impl Scenes {
                         ..DecodeOptions::default()
                     },
                 )?;
-                let name = f.strip_prefix(dir).unwrap_or(f).to_string_lossy().into_owned();
+                let name = f
+                    .strip_prefix(dir)
+                    .unwrap_or(f)
+                    .to_string_lossy()
+                    .into_owned();
                 Ok((name, img))
             })
             .collect::<Result<Vec<_>, SynthError>>()?;
@@ -165,6 +169,21 @@ impl Scenes {
     #[must_use]
     pub fn images(&self) -> &[(String, Image)] {
         &self.images
+    }
+
+    /// A 64-bit fingerprint of the scenes (names, pixels and the procedural share; FNV-1a).
+    #[must_use]
+    pub fn fingerprint(&self) -> u64 {
+        let mut h = Fnv::new();
+        h.bytes(&self.procedural_share.to_bits().to_le_bytes())
+            .u64(self.images.len() as u64);
+        for (name, img) in &self.images {
+            h.str(name)
+                .u64(img.width() as u64)
+                .u64(img.height() as u64)
+                .f32s(img.as_slice());
+        }
+        h.finish()
     }
 
     /// A `size × size` linear RGB scene drawn with `rng`: a procedural one, or a random square
@@ -278,7 +297,12 @@ pub(crate) fn procedural_scene(rng: &mut Rng, size: usize) -> (String, Image) {
                 .map(|_| {
                     let th = rng.angle();
                     let f = rng.uniform(0.5, 3.0);
-                    [th.cos() * f, th.sin() * f, rng.angle(), rng.uniform(0.3, 1.0)]
+                    [
+                        th.cos() * f,
+                        th.sin() * f,
+                        rng.angle(),
+                        rng.uniform(0.3, 1.0),
+                    ]
                 })
                 .collect();
             let bands = rng.uniform(2.0, 6.0);
@@ -329,6 +353,21 @@ mod tests {
             assert_eq!((na, &a), (nb, &b));
             assert!(a.as_slice().iter().all(|v| (0.0..=1.0).contains(v)));
         }
+    }
+
+    #[test]
+    fn fingerprint_follows_images_and_share() {
+        let g = Image::from_vec(2, 1, 1, vec![0.2, 0.4]).unwrap();
+        let a = Scenes::from_images(vec![("g".into(), g.clone())]);
+        assert_eq!(
+            a.fingerprint(),
+            Scenes::from_images(vec![("g".into(), g.clone())]).fingerprint()
+        );
+        assert_ne!(
+            a.fingerprint(),
+            a.clone().with_procedural_share(0.0).fingerprint()
+        );
+        assert_ne!(a.fingerprint(), Scenes::procedural_only().fingerprint());
     }
 
     #[test]
