@@ -3,6 +3,10 @@
 //! 256×256 and 512×512.
 //!
 //! Run with `cargo bench -p relievo-nodes-flow --bench flow`.
+//!
+//! Medians measured when this was written (2 cores shared with other builds, so noisy):
+//! 256²: ETF 13 ms, FDoG 37 ms, both 50 ms, LIC preview 38 ms;
+//! 512²: ETF 53 ms, FDoG 156 ms, both 204 ms, LIC preview 150 ms.
 
 use divan::Bencher;
 use relievo_nodes_flow::{EtfParams, FdogParams, coherent_lines, edge_tangent_flow, flow_preview};

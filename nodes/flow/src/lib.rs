@@ -1,6 +1,6 @@
 //! Edge tangent flow and coherent lines for relievo (thesis §4.1.3 "Modified Layer
 //! Decomposition", after Kang, Lee and Chui, *Coherent Line Drawing*, NPAR 2007 — the
-//! thesis' reference [31]).
+//! thesis' reference \[31\]).
 //!
 //! - [`edge_tangent_flow`] (node `flow.etf`) builds the edge tangent flow field `t` of
 //!   **Eq. 4.4** from the Sobel gradient of the grey image, with the weights `w_s`, `w_m`,

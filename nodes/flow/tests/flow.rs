@@ -581,26 +581,3 @@ fn golden_coherent_lines() {
         path.display()
     );
 }
-
-/// `cargo test --release -p relievo-nodes-flow -- --ignored --nocapture`
-#[test]
-#[ignore = "timing; run in release"]
-fn time_512() {
-    let img = test_painting(512, 512);
-    let t0 = std::time::Instant::now();
-    let flow = edge_tangent_flow(&img, &EtfParams::default()).unwrap();
-    let t1 = std::time::Instant::now();
-    let lines = coherent_lines(&img, &flow, &FdogParams::default()).unwrap();
-    let t2 = std::time::Instant::now();
-    let _ = flow_preview(&flow);
-    let t3 = std::time::Instant::now();
-    let n = lines.as_slice().iter().filter(|&&v| v == 1.0).count();
-    println!(
-        "512x512 on {} rayon threads: ETF (r=5, 3 iterations) {:.1} ms, FDoG {:.1} ms, \
-         LIC preview {:.1} ms; {n} line pixels",
-        rayon::current_num_threads(),
-        (t1 - t0).as_secs_f64() * 1e3,
-        (t2 - t1).as_secs_f64() * 1e3,
-        (t3 - t2).as_secs_f64() * 1e3,
-    );
-}
