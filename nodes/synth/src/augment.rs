@@ -394,7 +394,7 @@ mod tests {
     }
 
     #[test]
-    fn off_means_identity_and_photometric_stays_in_range() {
+    fn geometric_augmentation_off_is_the_identity() {
         let wp = Warp::draw(
             &AugmentParams {
                 flip: false,
@@ -408,18 +408,58 @@ mod tests {
             8,
         );
         assert!(wp.is_identity());
+    }
+
+    #[test]
+    fn photometric_augmentation_stays_in_range() {
         let mut px: Vec<f32> = (0..300).map(|i| (i % 17) as f32 / 16.0).collect();
         for seed in 0..8 {
             photometric(&mut px, &AugmentParams::default(), &mut Rng::new(seed));
             assert!(px.iter().all(|v| (0.0..=1.0).contains(v)));
         }
-        assert!(
-            AugmentParams {
-                distortion: 0.5,
-                ..AugmentParams::default()
+    }
+
+    #[test]
+    fn photometric_augmentation_changes_the_painting() {
+        let orig: Vec<f32> = (0..300).map(|i| (i % 17) as f32 / 16.0).collect();
+        let changed = (0..8).any(|seed| {
+            let mut px = orig.clone();
+            photometric(&mut px, &AugmentParams::default(), &mut Rng::new(seed));
+            px != orig
+        });
+        assert!(changed);
+    }
+
+    #[test]
+    fn out_of_range_augmentation_is_an_error() {
+        let p = AugmentParams {
+            distortion: 0.5,
+            ..AugmentParams::default()
+        };
+        assert!(matches!(p.validate(), Err(SynthError::Params(_))));
+    }
+
+    #[test]
+    fn warped_strokes_stay_inside_the_painting() {
+        let s = RawStroke {
+            bbox: [2, 2, 10, 6],
+            alpha: vec![1.0; 32],
+            color: [9, 9, 9],
+        };
+        for seed in 0..16 {
+            let wp = Warp::draw(&AugmentParams::default(), &mut Rng::new(seed), 16, 12);
+            let (dw, dh) = wp.size();
+            for o in wp.apply(std::slice::from_ref(&s)) {
+                assert!(
+                    o.bbox[2] <= dw && o.bbox[3] <= dh,
+                    "{:?} in {dw}x{dh}",
+                    o.bbox
+                );
+                assert_eq!(
+                    o.alpha.len(),
+                    (o.bbox[2] - o.bbox[0]) * (o.bbox[3] - o.bbox[1])
+                );
             }
-            .validate()
-            .is_err()
-        );
+        }
     }
 }

@@ -235,6 +235,27 @@ impl<'a> Dataset<'a> {
     }
 }
 
+impl Dataset<'_> {
+    /// [`Self::write_range`] on a pool of its own of `threads` threads (0 = one per core).
+    ///
+    /// # Errors
+    /// [`SynthError::Threads`] when the pool cannot be started, else those of
+    /// [`Self::write_range`].
+    pub fn write_range_on(
+        &self,
+        threads: usize,
+        out: &Path,
+        range: Range<u64>,
+        done: &(dyn Fn(u64, Outcome) + Sync),
+    ) -> Result<Summary, SynthError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| SynthError::Threads(e.to_string()))?;
+        pool.install(|| self.write_range(out, range, done))
+    }
+}
+
 /// Removes the temp folders a killed run left in `out` (best effort).
 fn remove_stale_temps(out: &Path) {
     let Ok(rd) = fs::read_dir(out) else {

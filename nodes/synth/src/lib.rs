@@ -96,6 +96,9 @@ pub enum SynthError {
     /// The ground-truth stroke set cannot be written.
     #[error(transparent)]
     Strokes(#[from] relievo_nodes_strokes::folder::StrokesIoError),
+    /// The worker threads cannot be started.
+    #[error("cannot start worker threads: {0}")]
+    Threads(String),
     /// An image cannot be built.
     #[error(transparent)]
     Shape(#[from] relievo_types::ImageError),

@@ -497,24 +497,39 @@ mod tests {
         }
     }
 
-    #[test]
-    fn template_geometry() {
-        // A horizontal bar 20×4 in a 30×10 map, with a hole in its middle.
+    /// A horizontal bar 20×4 in a 30×10 map.
+    fn bar_map() -> Array2<f32> {
         let mut a = Array2::<f32>::zeros((10, 30));
         for y in 3..7 {
             for x in 5..25 {
                 a[[y, x]] = 1.0;
             }
         }
-        let t = StrokeTemplate::new("bar", a.clone()).unwrap();
+        a
+    }
+
+    #[test]
+    fn templates_are_cropped_to_their_paint() {
+        let t = StrokeTemplate::new("bar", bar_map()).unwrap();
         assert_eq!((t.width(), t.height()), (20, 4));
+    }
+
+    #[test]
+    fn axis_length_and_anchor_of_a_bar() {
+        let t = StrokeTemplate::new("bar", bar_map()).unwrap();
         assert!(t.axis().abs() < 1e-3);
         assert!((t.length() - 20.0).abs() < 1e-3);
         assert_eq!(t.anchor(), [10.0, 2.0]);
-        // Vertical bar.
-        let v = StrokeTemplate::new("v", a.t().to_owned()).unwrap();
+    }
+
+    #[test]
+    fn a_vertical_bar_has_a_vertical_axis() {
+        let v = StrokeTemplate::new("v", bar_map().t().to_owned()).unwrap();
         assert!((v.axis().abs() - std::f32::consts::FRAC_PI_2).abs() < 1e-3);
-        // A ring's anchor lies on the ring.
+    }
+
+    #[test]
+    fn a_rings_anchor_lies_on_the_ring() {
         let mut ring = Array2::<f32>::zeros((21, 21));
         for ((y, x), v) in ring.indexed_iter_mut() {
             let r = ((x as f32 - 10.0).powi(2) + (y as f32 - 10.0).powi(2)).sqrt();
@@ -523,12 +538,16 @@ mod tests {
         let r = StrokeTemplate::new("ring", ring).unwrap();
         let [ax, ay] = r.anchor();
         assert!(r.alpha()[[ay as usize, ax as usize]] >= 0.5);
+    }
+
+    #[test]
+    fn an_empty_or_nan_map_is_an_error() {
         assert!(matches!(
             StrokeTemplate::new("none", Array2::zeros((3, 3))),
             Err(SynthError::EmptyStroke(_))
         ));
         let nan = StrokeTemplate::new("nan", Array2::from_elem((2, 2), f32::NAN));
-        assert!(nan.is_err());
+        assert!(matches!(nan, Err(SynthError::EmptyStroke(_))));
     }
 
     #[test]

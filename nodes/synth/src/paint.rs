@@ -615,23 +615,199 @@ mod tests {
     }
 
     #[test]
-    fn stamp_places_and_turns() {
-        let t = bar();
+    fn stamp_puts_the_anchor_on_the_point() {
         // Unrotated, unit scale, anchor (6, 2) on (10, 10): box x 4..16, y 8..12.
-        let (bbox, a) = stamp(&t, 10.0, 10.0, 0.0, 1.0, false, 32, 32).unwrap();
+        let (bbox, a) = stamp(&bar(), 10.0, 10.0, 0.0, 1.0, false, 32, 32).unwrap();
         assert_eq!(bbox, [4, 8, 16, 12]);
         assert!(a.iter().all(|&v| v == 1.0), "{a:?}");
-        // A quarter turn makes it vertical.
-        let (bbox, _) = stamp(&t, 10.0, 10.0, FRAC_PI_2, 1.0, false, 32, 32).unwrap();
+    }
+
+    #[test]
+    fn stamp_turns_by_the_rotation() {
+        let (bbox, _) = stamp(&bar(), 10.0, 10.0, FRAC_PI_2, 1.0, false, 32, 32).unwrap();
         assert_eq!((bbox[2] - bbox[0], bbox[3] - bbox[1]), (4, 12));
-        // Off the canvas: nothing.
-        assert!(stamp(&t, -40.0, -40.0, 0.0, 1.0, false, 32, 32).is_none());
-        // Clipped at the border.
-        let (bbox, _) = stamp(&t, 0.0, 0.0, 0.0, 1.0, false, 32, 32).unwrap();
+    }
+
+    #[test]
+    fn stamp_off_the_canvas_is_nothing() {
+        assert!(stamp(&bar(), -40.0, -40.0, 0.0, 1.0, false, 32, 32).is_none());
+    }
+
+    #[test]
+    fn stamp_is_clipped_at_the_border() {
+        let (bbox, _) = stamp(&bar(), 0.0, 0.0, 0.0, 1.0, false, 32, 32).unwrap();
         assert_eq!(bbox, [0, 0, 6, 2]);
-        // Small scales use reduced copies and still paint.
-        let (_, a) = stamp(&t, 10.0, 10.0, 0.3, 0.2, true, 32, 32).unwrap();
+    }
+
+    #[test]
+    fn small_stamps_still_paint() {
+        let (_, a) = stamp(&bar(), 10.0, 10.0, 0.3, 0.2, true, 32, 32).unwrap();
         assert!(a.iter().any(|&v| v > 0.0));
+    }
+
+    fn bar_library() -> StrokeLibrary {
+        let mut a = Array2::<f32>::zeros((3, 15));
+        a.fill(1.0);
+        StrokeLibrary::from_templates(vec![StrokeTemplate::new("bar", a).unwrap()])
+    }
+
+    /// Left half dark red, right half light blue, linear RGB.
+    fn two_halves(w: usize, h: usize) -> Vec<f32> {
+        (0..w * h)
+            .flat_map(|i| {
+                if i % w < w / 2 {
+                    [0.3, 0.02, 0.02]
+                } else {
+                    [0.1, 0.3, 0.8]
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn bad_parameters_are_errors() {
+        let d = PaintParams::default();
+        let bad = [
+            PaintParams {
+                coverage: [0.5, 0.2],
+                ..d.clone()
+            },
+            PaintParams {
+                coverage: [0.5, 1.5],
+                ..d.clone()
+            },
+            PaintParams {
+                covered_alpha: 1.0,
+                ..d.clone()
+            },
+            PaintParams {
+                stroke_size: [0.0, 0.1],
+                ..d.clone()
+            },
+            PaintParams {
+                stroke_size: [0.1, f32::INFINITY],
+                ..d.clone()
+            },
+            PaintParams {
+                tolerance: f32::NAN,
+                ..d.clone()
+            },
+            PaintParams {
+                light: Some([0.0, 0.0, -1.0]),
+                ..d.clone()
+            },
+            PaintParams {
+                relief: -1.0,
+                ..d.clone()
+            },
+            PaintParams {
+                ambient: 2.0,
+                ..d.clone()
+            },
+        ];
+        for p in bad {
+            assert!(matches!(p.validate(), Err(SynthError::Params(_))), "{p:?}");
+        }
+        d.validate().unwrap();
+    }
+
+    #[test]
+    fn painting_stops_once_the_coverage_target_is_met() {
+        let (w, h) = (48, 40);
+        let p = PaintParams {
+            coverage: [0.8, 0.8],
+            ..PaintParams::default()
+        };
+        let (strokes, st) = paint_strokes(
+            &two_halves(w, h),
+            w,
+            h,
+            &bar_library(),
+            &p,
+            &mut Rng::new(1),
+        );
+        assert_eq!(st.stop, StopReason::Covered);
+        assert!(st.coverage >= 0.8 && st.coverage < 0.95, "{st:?}");
+        assert_eq!(st.strokes, strokes.len());
+    }
+
+    #[test]
+    fn every_kept_stroke_lowers_the_error() {
+        // Algorithm 2 lines 9–10 with tolerance 0: dis2 < dis1 for each kept stroke, so the
+        // error of the replayed canvas falls with every stroke added.
+        let (w, h) = (40, 32);
+        let scene = two_halves(w, h);
+        let p = PaintParams {
+            tolerance: 0.0,
+            ..PaintParams::default()
+        };
+        let (strokes, _) = paint_strokes(&scene, w, h, &bar_library(), &p, &mut Rng::new(2));
+        assert!(strokes.len() > 10);
+        let err = |n: usize| -> f64 {
+            let r = crate::truth::replay(&strokes[..n], w, h);
+            r.canvas
+                .chunks_exact(3)
+                .zip(scene.chunks_exact(3))
+                .map(|(a, b)| f64::from(dist2(a, b)))
+                .sum()
+        };
+        let errs: Vec<f64> = (0..=strokes.len()).map(err).collect();
+        for (k, e) in errs.windows(2).enumerate() {
+            assert!(
+                e[1] < e[0],
+                "stroke {} raised the error: {} -> {}",
+                k + 1,
+                e[0],
+                e[1]
+            );
+        }
+    }
+
+    #[test]
+    fn strokes_run_along_the_isophote() {
+        // A vertical black stripe on white: the gradient at its edge is horizontal, so the
+        // first stroke, started on the edge, runs vertically (its box is taller than wide).
+        let (w, h) = (64, 64);
+        let p = PaintParams {
+            stroke_size: [0.3, 0.3],
+            max_strokes: 1,
+            ..PaintParams::default()
+        };
+        let mut scene = vec![1.0f32; w * h * 3];
+        for y in 0..h {
+            for x in 28..36 {
+                scene[(y * w + x) * 3..][..3].copy_from_slice(&[0.0, 0.0, 0.0]);
+            }
+        }
+        let (strokes, _) = paint_strokes(&scene, w, h, &bar_library(), &p, &mut Rng::new(3));
+        let [x0, y0, x1, y1] = strokes[0].bbox;
+        assert!(y1 - y0 > 2 * (x1 - x0), "{:?}", strokes[0].bbox);
+    }
+
+    #[test]
+    fn the_stroke_colour_is_the_mean_of_the_3x3_neighbourhood() {
+        let (w, h) = (3, 3);
+        let scene: Vec<f32> = (0..9).flat_map(|i| [i as f32 / 8.0, 0.0, 1.0]).collect();
+        let m = mean3x3(&scene, w, h, 1, 1);
+        assert!(
+            (m[0] - 0.5).abs() < 1e-6 && m[1] == 0.0 && m[2] == 1.0,
+            "{m:?}"
+        );
+        let corner = mean3x3(&scene, w, h, 0, 0);
+        assert!(
+            (corner[0] - (0.0 + 1.0 + 3.0 + 4.0) / 32.0).abs() < 1e-6,
+            "{corner:?}"
+        );
+    }
+
+    #[test]
+    fn painting_is_deterministic_for_a_seed() {
+        let (w, h) = (32, 32);
+        let scene = two_halves(w, h);
+        let p = PaintParams::default();
+        let a = paint_strokes(&scene, w, h, &bar_library(), &p, &mut Rng::new(9));
+        let b = paint_strokes(&scene, w, h, &bar_library(), &p, &mut Rng::new(9));
+        assert_eq!(a.0, b.0);
     }
 
     #[test]

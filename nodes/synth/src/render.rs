@@ -64,16 +64,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn flat_keeps_colour_and_slopes_shade() {
+    fn flat_height_keeps_the_colour() {
         let canvas = vec![0.5f32; 3 * 3 * 3];
         let flat = vec![2.0f32; 9];
-        let l = normalise([1.0, 0.0, 1.0]);
-        let out = render(&canvas, &flat, 3, 3, l, 1.0, 0.2);
+        let out = render(&canvas, &flat, 3, 3, normalise([1.0, 0.0, 1.0]), 1.0, 0.2);
         assert!(out.iter().all(|v| (v - 0.5).abs() < 1e-5));
-        // Height rising to the right faces away from a light on the right: darker.
+    }
+
+    #[test]
+    fn a_slope_facing_away_from_the_light_is_darker() {
+        let canvas = vec![0.5f32; 3 * 3 * 3];
+        // Height rising to the right faces away from a light on the right.
         let ramp: Vec<f32> = (0..9).map(|i| (i % 3) as f32).collect();
-        let out = render(&canvas, &ramp, 3, 3, l, 1.0, 0.2);
+        let out = render(&canvas, &ramp, 3, 3, normalise([1.0, 0.0, 1.0]), 1.0, 0.2);
         assert!(out[3 * 4] < 0.5);
+    }
+
+    #[test]
+    fn random_lights_are_unit_and_at_least_30_degrees_up() {
         let mut rng = Rng::new(3);
         for _ in 0..100 {
             let l = random_light(&mut rng);

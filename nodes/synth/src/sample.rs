@@ -294,3 +294,91 @@ pub fn write_sample(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lib() -> StrokeLibrary {
+        StrokeLibrary::procedural(2, 6, (8, 16))
+    }
+
+    #[test]
+    fn an_empty_library_is_an_error() {
+        let scene = Image::filled(8, 8, 3, 0.5);
+        let r = paint(&scene, &StrokeLibrary::new(), &PaintParams::default(), 0);
+        assert!(matches!(r, Err(SynthError::EmptyLibrary)));
+    }
+
+    #[test]
+    fn a_sample_of_size_zero_is_an_error() {
+        let r = sample(0, 0, 0, &lib(), &Scenes::procedural_only());
+        assert!(matches!(r, Err(SynthError::Size(0))));
+    }
+
+    #[test]
+    fn bad_parameters_are_an_error_not_a_panic() {
+        let p = PaintParams {
+            ambient: -1.0,
+            ..PaintParams::default()
+        };
+        let r = paint(&Image::filled(8, 8, 3, 0.5), &lib(), &p, 0);
+        assert!(matches!(r, Err(SynthError::Params(_))));
+    }
+
+    #[test]
+    fn a_sample_is_a_function_of_seed_and_index() {
+        let scenes = Scenes::procedural_only();
+        let a = sample(3, 1, 24, &lib(), &scenes).unwrap();
+        assert_eq!(a, sample(3, 1, 24, &lib(), &scenes).unwrap());
+        assert_ne!(
+            a.painting,
+            sample(4, 1, 24, &lib(), &scenes).unwrap().painting
+        );
+        assert_ne!(
+            a.painting,
+            sample(3, 2, 24, &lib(), &scenes).unwrap().painting
+        );
+    }
+
+    #[test]
+    fn without_augmentation_every_kept_stroke_is_in_the_truth() {
+        let p = PaintParams {
+            augment: crate::AugmentParams::off(),
+            ..PaintParams::default()
+        };
+        let s = sample_with(0, 5, 32, &lib(), &Scenes::procedural_only(), &p).unwrap();
+        assert_eq!(s.truth.strokes.len(), s.stats.strokes);
+        let ids: Vec<u32> = s.truth.strokes.iter().map(|t| t.id).collect();
+        assert_eq!(ids, (1..=s.stats.strokes as u32).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn the_sample_files_are_a_stroke_set_folder_plus_the_maps() {
+        let s = sample(0, 0, 24, &lib(), &Scenes::procedural_only()).unwrap();
+        let files = encode_sample(&s, None).unwrap();
+        let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
+        for n in [
+            CANVAS_FILE,
+            EDGES_FILE,
+            HEIGHT_FILE,
+            "manifest.json",
+            "labels.png",
+            "painting.png",
+            "stroke_00001.png",
+            SAMPLE_FILE,
+        ] {
+            assert!(names.contains(&n), "{n} missing from {names:?}");
+        }
+        assert_eq!(names.last(), Some(&SAMPLE_FILE));
+    }
+
+    #[test]
+    fn the_height_png_is_16_bit() {
+        let s = sample(0, 0, 24, &lib(), &Scenes::procedural_only()).unwrap();
+        let files = encode_sample(&s, None).unwrap();
+        let png = &files.iter().find(|f| f.0 == HEIGHT_FILE).unwrap().1;
+        // IHDR bit depth is byte 24 of a PNG.
+        assert_eq!(png[24], 16);
+    }
+}

@@ -104,25 +104,66 @@ pub(crate) fn edges(labels: &[u32], w: usize, h: usize) -> Vec<f32> {
 mod tests {
     use super::*;
 
+    /// 4×1 canvas; stroke 1 (black) over x 0..3, stroke 2 (white) over x 2..4 with alpha
+    /// 1 then 0.4.
+    fn two() -> Vec<RawStroke> {
+        vec![
+            RawStroke {
+                bbox: [0, 0, 3, 1],
+                alpha: vec![1.0, 1.0, 1.0],
+                color: [0, 0, 0],
+            },
+            RawStroke {
+                bbox: [2, 0, 4, 1],
+                alpha: vec![1.0, 0.4],
+                color: [255, 255, 255],
+            },
+        ]
+    }
+
     #[test]
-    fn two_overlapping_strokes() {
-        // 4×1 canvas; stroke 1 over x 0..3, stroke 2 over x 2..4.
-        let s1 = RawStroke {
-            bbox: [0, 0, 3, 1],
-            alpha: vec![1.0, 1.0, 1.0],
-            color: [0, 0, 0],
-        };
-        let s2 = RawStroke {
-            bbox: [2, 0, 4, 1],
-            alpha: vec![1.0, 0.4],
-            color: [255, 255, 255],
-        };
-        let r = replay(&[s1, s2], 4, 1);
-        assert_eq!(r.labels, vec![1, 1, 2, 0]);
+    fn labels_name_the_topmost_solid_stroke() {
+        assert_eq!(replay(&two(), 4, 1).labels, vec![1, 1, 2, 0]);
+    }
+
+    #[test]
+    fn the_canvas_is_the_strokes_over_white() {
+        let r = replay(&two(), 4, 1);
         assert_eq!(&r.canvas[..3], &[0.0, 0.0, 0.0]);
         assert_eq!(&r.canvas[6..9], &[1.0, 1.0, 1.0]);
-        // Heights: stroke 1 gives 1 on x 0..3; stroke 2 flattens x 2 (mean 1) then adds.
-        assert_eq!(r.height, vec![1.0, 1.0, 2.0, 0.4]);
+        assert_eq!(&r.canvas[9..12], &[1.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn heights_are_flattened_under_a_stroke_then_raised_by_its_alpha() {
+        // Stroke 1 gives 1 on x 0..3; stroke 2 flattens its hard mask (x 2: mean 1), then
+        // adds its alpha (Algorithm 2 line 15).
+        assert_eq!(replay(&two(), 4, 1).height, vec![1.0, 1.0, 2.0, 0.4]);
+    }
+
+    #[test]
+    fn edges_are_the_visible_label_boundaries() {
+        let r = replay(&two(), 4, 1);
         assert_eq!(edges(&r.labels, 4, 1), vec![0.0, 1.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn an_edge_covered_by_a_later_stroke_is_removed() {
+        // Stroke 2 covers all of stroke 1: stroke 1's boundary is gone (line 13).
+        let s = vec![
+            RawStroke {
+                bbox: [1, 1, 3, 3],
+                alpha: vec![1.0; 4],
+                color: [0, 0, 0],
+            },
+            RawStroke {
+                bbox: [0, 0, 4, 4],
+                alpha: vec![1.0; 16],
+                color: [9, 9, 9],
+            },
+        ];
+        let r = replay(&s, 4, 4);
+        assert!(r.labels.iter().all(|&l| l == 2));
+        assert!(edges(&r.labels, 4, 4).iter().all(|&e| e == 0.0));
     }
 }

@@ -212,11 +212,7 @@ fn same_seed_gives_the_same_bytes_on_1_and_2_threads() {
     .unwrap();
     let run = |threads: usize| {
         let out = tempfile::tempdir().unwrap();
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| d.write_range(out.path(), 0..4, &|_, _| {}))
+        d.write_range_on(threads, out.path(), 0..4, &|_, _| {})
             .unwrap();
         files(out.path())
     };
