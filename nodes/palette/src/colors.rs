@@ -1,0 +1,181 @@
+//! [`ColorSet`]: the distinct 8-bit sRGB colours of an image, with pixel counts.
+
+use crate::PaletteError;
+use crate::hull::Hull;
+use rayon::prelude::*;
+use relievo_types::Image;
+use std::sync::OnceLock;
+
+/// sRGB EOTF in `f64` (encoded `[0, 1]` → linear).
+pub(crate) fn srgb_to_linear(c: f64) -> f64 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Linear-light thresholds between consecutive 8-bit sRGB codes: code `k` holds the linear
+/// values in `[T[k-1], T[k])` with `T[k] = eotf((k + 0.5) / 255)`.
+fn thresholds() -> &'static [f64; 255] {
+    static T: OnceLock<[f64; 255]> = OnceLock::new();
+    T.get_or_init(|| std::array::from_fn(|k| srgb_to_linear((k as f64 + 0.5) / 255.0)))
+}
+
+/// Linear sample → 8-bit sRGB code, `round(255 · oetf(clamp(l, 0, 1)))` (NaN → 0).
+#[must_use]
+pub fn srgb_code(l: f32) -> u8 {
+    let l = f64::from(l);
+    // partition_point is at most 255: the table has 255 entries.
+    thresholds().partition_point(|&t| t <= l) as u8
+}
+
+/// The distinct colours of an image, quantised to 8-bit sRGB codes.
+///
+/// Colours are stored sRGB-encoded in `[0, 1]` (`code / 255`), sorted by code, with the
+/// number of pixels of each. Grey images (1 or 2 channels) give grey colours `(g, g, g)`;
+/// pixels whose alpha rounds to 0 in 8 bits are left out.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColorSet {
+    /// Distinct colours, sRGB-encoded `[0, 1]`.
+    pub colors: Vec<[f64; 3]>,
+    /// Pixels of each colour.
+    pub counts: Vec<u32>,
+}
+
+impl ColorSet {
+    /// Collects and deduplicates the colours of `img` (linear-light samples).
+    ///
+    /// # Errors
+    /// [`PaletteError::NoColours`] when every pixel is transparent.
+    pub fn from_image(img: &Image) -> Result<ColorSet, PaletteError> {
+        let c = img.channels();
+        let data = img.as_slice();
+        let alpha_min = 0.5 / 255.0;
+        let mut codes: Vec<u32> = data
+            .par_chunks(c)
+            .filter(|px| !img.has_alpha() || px[c - 1] >= alpha_min)
+            .map(|px| {
+                let (r, g, b) = if c >= 3 {
+                    (srgb_code(px[0]), srgb_code(px[1]), srgb_code(px[2]))
+                } else {
+                    let g = srgb_code(px[0]);
+                    (g, g, g)
+                };
+                (u32::from(r) << 16) | (u32::from(g) << 8) | u32::from(b)
+            })
+            .collect();
+        if codes.is_empty() {
+            return Err(PaletteError::NoColours);
+        }
+        codes.par_sort_unstable();
+        let mut colors = Vec::new();
+        let mut counts: Vec<u32> = Vec::new();
+        let mut last = None;
+        for k in codes {
+            if last == Some(k) {
+                *counts.last_mut().expect("a colour was pushed") += 1;
+            } else {
+                last = Some(k);
+                colors.push([16, 8, 0].map(|s| f64::from((k >> s) & 0xff) / 255.0));
+                counts.push(1);
+            }
+        }
+        Ok(ColorSet { colors, counts })
+    }
+
+    /// Number of pixels counted.
+    #[must_use]
+    pub fn pixels(&self) -> u64 {
+        self.counts.iter().map(|&c| u64::from(c)).sum()
+    }
+
+    /// The most common colour, at a coarse scale: the pixel-weighted mean colour of the
+    /// fullest cell of a 16 × 16 × 16 grid over the sRGB cube (exact 8-bit colours are too
+    /// noisy in a painting to have a meaningful mode).
+    #[must_use]
+    pub fn dominant(&self) -> [f64; 3] {
+        let cell = |p: &[f64; 3]| {
+            let q = p.map(|c| ((c * 255.0).round() as usize) >> 4);
+            (q[0] << 8) | (q[1] << 4) | q[2]
+        };
+        let mut hist = vec![0u64; 4096];
+        for (p, &n) in self.colors.iter().zip(&self.counts) {
+            hist[cell(p)] += u64::from(n);
+        }
+        let best = (0..4096)
+            .max_by_key(|&i| (hist[i], usize::MAX - i))
+            .unwrap_or(0);
+        let mut sum = [0.0; 3];
+        let mut w = 0.0;
+        for (p, &n) in self.colors.iter().zip(&self.counts) {
+            if cell(p) == best {
+                let n = f64::from(n);
+                for k in 0..3 {
+                    sum[k] += p[k] * n;
+                }
+                w += n;
+            }
+        }
+        sum.map(|s| s / w.max(1.0))
+    }
+
+    /// Root mean square, over all pixels, of their distance outside `hull` (0 for a pixel
+    /// inside), in sRGB `[0, 1]` units: `sqrt(Σ_c n_c d(c, hull)² / Σ_c n_c)` over the
+    /// distinct colours `c` with pixel counts `n_c`.
+    ///
+    /// The distances are computed in parallel but summed in colour order, so the result does
+    /// not depend on the number of threads.
+    #[must_use]
+    pub fn rms_outside(&self, hull: &Hull) -> f64 {
+        let d2: Vec<f64> = self
+            .colors
+            .par_iter()
+            .zip(self.counts.par_iter())
+            .map(|(p, &n)| {
+                let d = hull.outside_distance(*p);
+                d * d * f64::from(n)
+            })
+            .collect();
+        let sum: f64 = d2.iter().sum();
+        (sum / self.pixels().max(1) as f64).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_8_bit_code_round_trips() {
+        for k in 0..=255u8 {
+            let l = relievo_nodes_image::srgb::eotf(f32::from(k) / 255.0);
+            assert_eq!(srgb_code(l), k);
+        }
+        assert_eq!(srgb_code(f32::NAN), 0);
+        assert_eq!(srgb_code(-1.0), 0);
+        assert_eq!(srgb_code(7.0), 255);
+    }
+
+    #[test]
+    fn colours_are_deduplicated_and_alpha_zero_skipped() {
+        let img = Image::from_vec(
+            3,
+            1,
+            4,
+            vec![1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0],
+        )
+        .unwrap();
+        let s = ColorSet::from_image(&img).unwrap();
+        assert_eq!(s.colors, [[1.0, 0.0, 0.0]]);
+        assert_eq!(s.counts, [2]);
+        let grey = Image::from_vec(2, 1, 1, vec![0.0, 1.0]).unwrap();
+        let s = ColorSet::from_image(&grey).unwrap();
+        assert_eq!(s.colors, [[0.0; 3], [1.0; 3]]);
+        let clear = Image::filled(2, 2, 2, 0.0);
+        assert!(matches!(
+            ColorSet::from_image(&clear),
+            Err(PaletteError::NoColours)
+        ));
+    }
+}
