@@ -40,6 +40,9 @@ pub enum Command {
     /// sub-folder per sample): valid and detection rate, mean IoU, pixel accuracy, alpha MSE,
     /// F1 at IoU 0.5.
     Eval(EvalArgs),
+    /// Make a synthetic training data set (thesis section 5.1, Algorithm 2): painted scenes
+    /// with their true strokes, edge maps and height maps, one folder per sample.
+    Synth(crate::synth::SynthArgs),
     /// Inspect or trim the cache.
     Cache {
         /// What to do with the cache.
@@ -151,6 +154,7 @@ pub fn main_with(cli: Cli, registry: &Registry) -> i32 {
         Command::Check(a) => cmd_check(&a, registry),
         Command::Nodes { kind } => cmd_nodes(kind.as_deref(), registry),
         Command::Eval(a) => cmd_eval(&a),
+        Command::Synth(a) => crate::synth::cmd_synth(&a),
         Command::Cache { command } => cmd_cache(command),
     }
 }

@@ -6,6 +6,7 @@
 
 pub mod cli;
 pub mod eval;
+pub mod synth;
 mod render;
 
 pub use relievo_exec as exec;
@@ -23,6 +24,7 @@ pub fn registry() -> Registry {
     relievo_nodes_image::register(&mut r);
     relievo_nodes_strokes::register(&mut r);
     relievo_nodes_metrics::register(&mut r);
+    relievo_nodes_synth::register(&mut r);
     r
 }
 

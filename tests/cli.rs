@@ -358,3 +358,49 @@ fn eval_prints_metrics_writes_json_and_a_contact_sheet() {
         stderr(&o)
     );
 }
+
+#[test]
+fn synth_writes_sample_folders_reproducibly_and_skips_them_on_a_rerun() {
+    let p = tempfile::tempdir().unwrap();
+    let args = |out: &'static str, jobs: &'static str| {
+        [
+            "synth", "--count", "2", "--size", "64", "--seed", "5", "--out", out, "-j", jobs, "-q",
+        ]
+    };
+    let o = relievo(&args("a", "1"), p.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("2 written, 0 skipped"),
+        "{}",
+        stdout(&o)
+    );
+    for f in [
+        "painting.png",
+        "edges.png",
+        "height.png",
+        "manifest.json",
+        "labels.png",
+        "stroke_00001.png",
+    ] {
+        assert!(p.path().join("a/00001").join(f).is_file(), "{f}");
+    }
+    let o = relievo(&args("a", "2"), p.path());
+    assert!(
+        stdout(&o).contains("0 written, 2 skipped"),
+        "{}",
+        stdout(&o)
+    );
+    let o = relievo(&args("b", "2"), p.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    for s in ["00000", "00001"] {
+        for f in ["painting.png", "manifest.json", "height.png", "sample.json"] {
+            let read = |d: &str| std::fs::read(p.path().join(d).join(s).join(f)).unwrap();
+            assert!(
+                read("a") == read("b"),
+                "{s}/{f} differs between -j 1 and -j 2"
+            );
+        }
+    }
+    let o = relievo(&["synth", "--size", "0", "--out", "c"], p.path());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

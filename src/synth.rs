@@ -1,0 +1,144 @@
+//! `relievo synth --count N --size 256 --seed S --out DIR`: a synthetic training data set
+//! (thesis section 5.1, Algorithm 2), one sample folder per painting, made in parallel.
+//!
+//! Each `DIR/NNNNN/` is a stroke-set folder (the ground truth: `manifest.json`,
+//! `stroke_00001.png` …, `labels.png`, `painting.png`, `overlay.png`) with `edges.png`,
+//! `height.png` (16-bit), `canvas.png` and `sample.json` beside it
+//! ([`relievo_nodes_synth::encode_sample`]). The same arguments give the same bytes at any
+//! `--jobs`; folders are written atomically, and a re-run skips the samples already complete.
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use relievo_nodes_synth::{AugmentParams, Dataset, PaintParams, Scenes, StrokeLibrary};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `synth`.
+#[derive(Args, Debug, Clone)]
+pub struct SynthArgs {
+    /// Number of samples.
+    #[arg(long, default_value_t = 16)]
+    pub count: u64,
+    /// Side of each (square) sample, pixels.
+    #[arg(long, default_value_t = 256)]
+    pub size: usize,
+    /// Seed of the data set: every random choice derives from it and the sample index.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output folder; sample `i` goes to `DIR/{i:05}/`.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Index of the first sample (to extend a data set, or split one across machines).
+    #[arg(long, default_value_t = 0)]
+    pub start: u64,
+    /// Worker threads (0 = one per core).
+    #[arg(long, short = 'j', default_value_t = 0)]
+    pub jobs: usize,
+    /// Scene images: every PNG, JPEG or TIFF under DIR (default: the bundled paintings).
+    #[arg(long, value_name = "DIR")]
+    pub scenes: Option<PathBuf>,
+    /// Share of procedural scenes, 0 to 1 (with no scene image, all are procedural).
+    #[arg(long, default_value_t = 0.5)]
+    pub procedural_share: f32,
+    /// Stroke alpha maps: every PNG under DIR, white = paint (default: the bundled real
+    /// strokes and the standard procedural ones).
+    #[arg(long, value_name = "DIR")]
+    pub brushes: Option<PathBuf>,
+    /// Painting parameters: a RON struct of `PaintParams` fields, e.g.
+    /// `(coverage: (0.8, 1.0), relief: 2.0)`; missing fields keep their defaults.
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Turn data augmentation off.
+    #[arg(long)]
+    pub no_augment: bool,
+    /// No progress bar, only the summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The data set the arguments describe, with what it borrows.
+fn setup(a: &SynthArgs) -> Result<(PaintParams, Option<StrokeLibrary>, Scenes), String> {
+    let mut params = match &a.params {
+        Some(f) => {
+            let text = std::fs::read_to_string(f)
+                .map_err(|e| format!("cannot read {}: {e}", f.display()))?;
+            ron::from_str::<PaintParams>(&text).map_err(|e| format!("{}: {e}", f.display()))?
+        }
+        None => PaintParams::default(),
+    };
+    if a.no_augment {
+        params.augment = AugmentParams::off();
+    }
+    if !(0.0..=1.0).contains(&a.procedural_share) {
+        return Err(format!(
+            "--procedural-share must be in [0, 1], not {}",
+            a.procedural_share
+        ));
+    }
+    let lib = match &a.brushes {
+        Some(d) => Some(StrokeLibrary::load_dir(d).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let scenes = match &a.scenes {
+        Some(d) => Scenes::load_dir(d).map_err(|e| e.to_string())?,
+        None => Scenes::bundled(),
+    }
+    .with_procedural_share(a.procedural_share);
+    Ok((params, lib, scenes))
+}
+
+/// Runs `synth`; returns the exit code (0 ok, 1 a sample failed, 2 bad arguments).
+#[must_use]
+pub fn cmd_synth(a: &SynthArgs) -> i32 {
+    let (params, lib, scenes) = match setup(a) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    let lib = lib.as_ref().unwrap_or_else(|| StrokeLibrary::standard());
+    let Some(end) = a.start.checked_add(a.count) else {
+        eprintln!("error: --start + --count overflows");
+        return 2;
+    };
+    let d = match Dataset::new(a.seed, a.size, params, lib, &scenes) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    let target = if a.quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let bar = ProgressBar::with_draw_target(Some(a.count), target);
+    bar.set_style(
+        ProgressStyle::with_template("  synth {msg} [{bar:30}] {pos}/{len} {per_sec} {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{}px", a.size));
+    let t0 = Instant::now();
+    let result = d.write_range_on(a.jobs, &a.out, a.start..end, &|_, _| bar.inc(1));
+    bar.finish_and_clear();
+    match result {
+        Ok(s) => {
+            let secs = t0.elapsed().as_secs_f64();
+            println!(
+                "synth: {} written, {} skipped in {secs:.2} s ({:.2} samples/s) -> {}",
+                s.written,
+                s.skipped,
+                s.written as f64 / secs.max(1e-9),
+                a.out.display()
+            );
+            0
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
+}
