@@ -382,6 +382,46 @@ mod tests {
     }
 
     #[test]
+    fn a_folder_without_sample_json_is_rewritten() {
+        // What a writer that is not atomic would leave after being killed half-way.
+        let (lib, scenes) = tiny();
+        let d = Dataset::new(3, 16, PaintParams::default(), &lib, &scenes).unwrap();
+        let out = tempfile::tempdir().unwrap();
+        let dir = out.path().join(sample_dir_name(0));
+        fs::create_dir_all(&dir).unwrap();
+        fs::write(dir.join("manifest.json"), b"{").unwrap();
+        assert!(!d.is_complete(out.path(), 0));
+        assert_eq!(d.write(out.path(), 0).unwrap(), Outcome::Written);
+        assert!(d.is_complete(out.path(), 0));
+        assert!(fs::read(dir.join("manifest.json")).unwrap().len() > 1);
+    }
+
+    #[test]
+    fn writing_leaves_no_temp_folder() {
+        let (lib, scenes) = tiny();
+        let d = Dataset::new(3, 16, PaintParams::default(), &lib, &scenes).unwrap();
+        let out = tempfile::tempdir().unwrap();
+        d.write_range(out.path(), 0..3, &|_, _| {}).unwrap();
+        let mut names: Vec<String> = fs::read_dir(out.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["00000", "00001", "00002"]);
+    }
+
+    #[test]
+    fn an_unwritable_output_is_an_error() {
+        let (lib, scenes) = tiny();
+        let d = Dataset::new(3, 16, PaintParams::default(), &lib, &scenes).unwrap();
+        let out = tempfile::tempdir().unwrap();
+        let file = out.path().join("a-file");
+        fs::write(&file, b"x").unwrap();
+        let r = d.write_range(&file, 0..1, &|_, _| {});
+        assert!(matches!(r, Err(SynthError::Write { .. })), "{r:?}");
+    }
+
+    #[test]
     fn stale_temp_folders_are_removed() {
         let (lib, scenes) = tiny();
         let d = Dataset::new(3, 16, PaintParams::default(), &lib, &scenes).unwrap();
