@@ -11,6 +11,12 @@
 //! Each iteration makes the next sample index of a fixed data set (scenes and stroke counts
 //! vary from sample to sample), so the figures are averages over a mix of scenes. The
 //! throughput column is samples per second.
+//!
+//! Measured on a 2-core machine shared with other jobs (load ≈ 3.5), `RAYON_NUM_THREADS=2`,
+//! medians: `batch` 5.9 samples/s at 256 px and 2.6 at 512 px; `sample` (one thread) 5.8
+//! and 1.4. About three quarters of a sample's time is PNG deflate of its ~350 stroke files,
+//! labels and painting (the stroke-set writer); the painting loop itself takes ~45 ms at
+//! 256 px.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 

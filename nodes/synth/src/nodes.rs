@@ -149,9 +149,39 @@ impl Node for Paint {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use relievo_node::{AnyValue, NodeEnv, Progress};
+    use std::collections::BTreeMap;
+    use std::path::{Path, PathBuf};
+
+    struct Env;
+    impl NodeEnv for Env {
+        fn resolve(&self, path: &str) -> PathBuf {
+            PathBuf::from(path)
+        }
+        fn write_file(&self, _: &Path, _: &[u8]) -> std::io::Result<()> {
+            Err(std::io::Error::other("synth.paint writes no file"))
+        }
+        fn progress(&self, _: &str, _: u64) -> Progress {
+            Progress::hidden()
+        }
+    }
+
+    fn run(
+        params: &PaintNodeParams,
+        scene: Image,
+    ) -> Result<BTreeMap<&'static str, AnyValue>, NodeError> {
+        let mut r = Registry::new();
+        register(&mut r);
+        let kind = r.get("synth.paint").unwrap();
+        let mut inputs = BTreeMap::new();
+        inputs.insert("scene", AnyValue::new(scene));
+        let mut io = Io::new("paint", &inputs, &kind.outputs, &Env);
+        Paint::run(params, &mut io)?;
+        Ok(io.into_outputs())
+    }
 
     #[test]
-    fn registers_and_has_defaults() {
+    fn registers_with_its_ports() {
         let mut r = Registry::new();
         register(&mut r);
         assert_eq!(r.names(), ["synth.paint"]);
@@ -160,6 +190,10 @@ mod tests {
         for o in ["painting", "canvas", "edges", "height", "strokes"] {
             assert!(k.output(o).is_some(), "{o}");
         }
+    }
+
+    #[test]
+    fn defaults_are_valid_and_every_library_has_strokes() {
         PaintNodeParams::default()
             .paint_params()
             .validate()
@@ -167,5 +201,39 @@ mod tests {
         for l in [Library::Standard, Library::Bundled, Library::Procedural] {
             assert!(!library(l).is_empty());
         }
+    }
+
+    #[test]
+    fn the_node_paints_a_scene_with_consistent_outputs() {
+        let scene = Image::from_vec(
+            24,
+            16,
+            3,
+            (0..24 * 16 * 3).map(|i| (i % 7) as f32 / 7.0).collect(),
+        )
+        .unwrap();
+        let params = PaintNodeParams {
+            library: Library::Procedural,
+            ..PaintNodeParams::default()
+        };
+        let out = run(&params, scene).unwrap();
+        let set = out["strokes"].downcast_ref::<StrokeSet>().unwrap();
+        set.validate().unwrap();
+        assert!(!set.strokes.is_empty());
+        let painting = out["painting"].downcast_ref::<Image>().unwrap();
+        assert_eq!((painting.width(), painting.height()), (24, 16));
+        assert_eq!(&set.painting, painting);
+        let edges = out["edges"].downcast_ref::<Image>().unwrap();
+        assert_eq!(edges.channels(), 1);
+    }
+
+    #[test]
+    fn bad_parameters_fail_the_node_without_panicking() {
+        let params = PaintNodeParams {
+            coverage: [0.9, 0.1],
+            ..PaintNodeParams::default()
+        };
+        let e = run(&params, Image::filled(8, 8, 3, 0.5)).unwrap_err();
+        assert!(e.to_string().contains("coverage"), "{e}");
     }
 }
