@@ -101,6 +101,9 @@ pub struct HullParams {
     /// hull vertex outside the cube would stand for cannot be painted). Off, the palette is
     /// the simplified hull itself and contains every colour, but may leave the cube.
     pub clip: bool,
+    /// `palette.hull` node only: also write the swatch as an 8-bit sRGB PNG to this path
+    /// (relative to the graph file); empty (the default) writes nothing.
+    pub swatch_png: String,
 }
 
 impl Default for HullParams {
@@ -111,6 +114,7 @@ impl Default for HullParams {
             order: LayerOrder::Auto,
             objective: Objective::Distance,
             clip: true,
+            swatch_png: String::new(),
         }
     }
 }

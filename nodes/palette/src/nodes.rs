@@ -2,6 +2,7 @@
 
 use crate::{HullParams, Palette, hull_palette};
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_nodes_image::io::{EncodeOptions, encode_png};
 use relievo_types::Image;
 
 /// Side of one colour square of the swatch, in pixels.
@@ -25,7 +26,7 @@ impl Node for PaletteHull {
         colours remain (`Fixed(n)`) or, with `Auto(rms)`, before the clipped palette would leave \
         the pixels more than `rms` outside. Colours are clipped to the RGB cube; `order` picks \
         the background and the layer order. `swatch`: 32 px squares of the colours in layer \
-        order, background on the left.";
+        order, background on the left (also written as a PNG to `swatch_png` when set).";
     type Params = HullParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>(
@@ -45,6 +46,11 @@ impl Node for PaletteHull {
         let img = io.input::<Image>("image")?;
         let palette = hull_palette(img, params)?;
         let sw = swatch(&palette);
+        if !params.swatch_png.is_empty() {
+            let bytes = encode_png(&sw, &EncodeOptions::default())
+                .map_err(|e| NodeError::msg(format!("swatch PNG: {e}")))?;
+            io.write_file(&io.resolve(&params.swatch_png), &bytes)?;
+        }
         io.set("palette", palette);
         io.set("swatch", sw);
         Ok(())
@@ -84,6 +90,49 @@ mod tests {
         }
         fn progress(&self, _: &str, _: u64) -> Progress {
             Progress::hidden()
+        }
+    }
+
+    /// Records the files a node writes.
+    #[derive(Default)]
+    struct Recorder(std::sync::Mutex<Vec<(PathBuf, Vec<u8>)>>);
+    impl NodeEnv for Recorder {
+        fn resolve(&self, path: &str) -> PathBuf {
+            PathBuf::from(path)
+        }
+        fn write_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+            self.0
+                .lock()
+                .unwrap()
+                .push((path.to_owned(), bytes.to_vec()));
+            Ok(())
+        }
+        fn progress(&self, _: &str, _: u64) -> Progress {
+            Progress::hidden()
+        }
+    }
+
+    #[test]
+    fn swatch_png_is_written_only_when_asked() {
+        let mut r = Registry::new();
+        register(&mut r);
+        let kind = r.get("palette.hull").unwrap();
+        let mut inputs = BTreeMap::new();
+        inputs.insert("image", AnyValue::new(corners_image()));
+        for (path, files) in [("", 0), ("swatch.png", 1)] {
+            let env = Recorder::default();
+            let params = HullParams {
+                swatch_png: path.into(),
+                ..HullParams::default()
+            };
+            let mut io = Io::new("p", &inputs, &kind.outputs, &env);
+            PaletteHull::run(&params, &mut io).unwrap();
+            let written = env.0.into_inner().unwrap();
+            assert_eq!(written.len(), files);
+            if let Some((p, bytes)) = written.first() {
+                assert_eq!(p, Path::new("swatch.png"));
+                assert_eq!(&bytes[1..4], b"PNG");
+            }
         }
     }
 
