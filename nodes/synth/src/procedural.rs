@@ -241,4 +241,51 @@ mod tests {
             assert!(t.length() > 8.0, "{}", t.name());
         }
     }
+
+    /// Share of the painted pixels (alpha > 0) that are faint (alpha < 0.3), over the
+    /// templates of `kind` among the first 40.
+    fn faint_share(kind: Kind) -> f32 {
+        let (mut faint, mut painted) = (0usize, 0usize);
+        for i in (0..40).filter(|i| KINDS[i % KINDS.len()] == kind) {
+            let t = template(5, i, 32, 48);
+            painted += t.alpha().iter().filter(|&&v| v > 0.0).count();
+            faint += t.alpha().iter().filter(|&&v| v > 0.0 && v < 0.3).count();
+        }
+        faint as f32 / painted as f32
+    }
+
+    #[test]
+    fn dry_brush_strokes_have_bristle_gaps() {
+        let (dry, flat) = (faint_share(Kind::Dry), faint_share(Kind::Flat));
+        assert!(dry > 2.0 * flat, "dry {dry}, flat {flat}");
+    }
+
+    #[test]
+    fn c_strokes_are_hollow_inside_the_arc() {
+        // The arc bulges upwards, so the middle of its lower part is empty.
+        for i in (0..40).filter(|i| KINDS[i % KINDS.len()] == Kind::C) {
+            let t = template(5, i, 32, 48);
+            let (h, w) = t.alpha().dim();
+            assert!(t.alpha()[[h - 1 - h / 8, w / 2]] < 0.5, "{}", t.name());
+        }
+    }
+
+    #[test]
+    fn pressure_varies_the_width_along_the_path() {
+        // Tapered ends: the first and last solid columns of a round stroke are narrower
+        // than its widest one (columns of the unrotated template run across the path).
+        for i in (0..40).filter(|i| KINDS[i % KINDS.len()] == Kind::Round) {
+            let t = template(5, i, 32, 48);
+            let widths: Vec<usize> = t
+                .alpha()
+                .columns()
+                .into_iter()
+                .map(|c| c.iter().filter(|&&v| v > 0.5).count())
+                .filter(|&n| n > 0)
+                .collect();
+            let max = *widths.iter().max().unwrap();
+            let (first, last) = (widths[0], widths[widths.len() - 1]);
+            assert!(first < max && last < max, "{}: {widths:?}", t.name());
+        }
+    }
 }
