@@ -24,6 +24,9 @@ pub fn registry() -> Registry {
     relievo_nodes_image::register(&mut r);
     relievo_nodes_strokes::register(&mut r);
     relievo_nodes_metrics::register(&mut r);
+    relievo_nodes_palette::register(&mut r);
+    relievo_nodes_flow::register(&mut r);
+    relievo_nodes_layers::register(&mut r);
     relievo_nodes_synth::register(&mut r);
     r
 }

@@ -2,7 +2,7 @@
 //! to ordered palette (colour collection, hull, simplification, clipping, order).
 //!
 //! Tan, Lien & Gingold's published Python code took 3–9 s per image for the same step
-//! (the README of the shared bench set, whose `tan2016_reference.json` is in tests/data).
+//! (the README of the shared bench set, whose `tan2016_reference.json` is in data/bench/ at the workspace root).
 
 use relievo_nodes_image::io::{self, ChannelMode, DecodeOptions};
 use relievo_nodes_palette::{HullParams, PaletteSize, hull_palette};
@@ -20,7 +20,7 @@ const IMAGES: [&str; 6] = [
 
 fn load(name: &str) -> Image {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
+        .join("../../data/bench")
         .join(name);
     let opts = DecodeOptions {
         channels: ChannelMode::Rgb,

@@ -17,7 +17,7 @@ const PAINTINGS_256: [&str; 3] = [
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
+        .join("../../data/bench")
         .join(name)
 }
 

@@ -1,0 +1,504 @@
+//! The graph nodes of this crate: thin adapters over [`crate::solve`] and
+//! [`crate::coherent_rmse`], plus saving a stack as PNGs.
+
+use crate::coherent::{CoherentRmse, coherent_rmse};
+use crate::energy::{EdgeForm, Weights};
+use crate::solve::{SolveInput, SolveParams, solve};
+use crate::stack::LayerStack;
+use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_nodes_flow::FlowField;
+use relievo_nodes_image::io::{EncodeOptions, encode_png};
+use relievo_nodes_image::srgb::{eotf, oetf};
+use relievo_nodes_palette::Palette;
+use relievo_types::Image;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// Registers `layers.solve`, `layers.save` and `layers.coherent_rmse`.
+pub fn register(r: &mut Registry) {
+    r.add::<Solve>().add::<Save>().add::<CoherentRmseNode>();
+}
+
+/// Parameters of `layers.solve`. The defaults are thesis Eq. 4.9; Eq. 4.3 is
+/// `w_spatial: 10, w_flow: 0, w_edge: 0`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolveNodeParams {
+    /// ω_polynomial: reconstruction of the painting by the composite (Eq. 4.3 and 4.9: 375).
+    pub w_polynomial: f64,
+    /// ω_opaque: sparsity. E_opaque = −1/(mN) Σ (1 − α)², with Tan et al.'s minus sign: it
+    /// rewards transparent layers, so each pixel's paint sits on few layers (1).
+    pub w_opaque: f64,
+    /// ω_spatial: isotropic smoothness of opacity ‖∇α‖² (Eq. 4.3: 10; Eq. 4.9: 0).
+    pub w_spatial: f64,
+    /// ω_flow: smoothness along the edge tangent flow, Eq. 4.6 (Eq. 4.9: 10); needs `flow`.
+    pub w_flow: f64,
+    /// ω_edge: Laplacian of opacity along the coherent lines, Eq. 4.8 (Eq. 4.9: 1); needs `lines`.
+    pub w_edge: f64,
+    /// Form of the coherent-line term: `SquaredLaplacian` (‖Lα‖², Eq. 4.8 as printed) or
+    /// `Dirichlet` (αᵀLα).
+    pub edge_form: EdgeForm,
+    /// The image pyramid is halved until its longer side is at most this (the coarsest level).
+    pub coarsest_side: usize,
+    /// Energy evaluations allowed per pyramid level (the coarsest level gets four times as many).
+    pub max_evals: usize,
+    /// Quasi-Newton memory (correction pairs).
+    pub memory: usize,
+    /// A level stops when an iteration lowers the energy by less than this fraction.
+    pub ftol: f64,
+    /// A level stops when the projected gradient is below this.
+    pub pgtol: f64,
+    /// Stop at a low resolution for a quick look, e.g. to choose the palette size (thesis 6.3).
+    pub preview: bool,
+    /// Longer side of the preview resolution.
+    pub preview_side: usize,
+    /// Opacity of every layer at the start of the coarsest level.
+    pub initial_alpha: f64,
+}
+
+impl Default for SolveNodeParams {
+    fn default() -> Self {
+        let s = SolveParams::default();
+        let w = Weights::EQ_4_9;
+        SolveNodeParams {
+            w_polynomial: w.polynomial,
+            w_opaque: w.opaque,
+            w_spatial: w.spatial,
+            w_flow: w.flow,
+            w_edge: w.edge,
+            edge_form: s.edge_form,
+            coarsest_side: s.coarsest_side,
+            max_evals: s.max_evals,
+            memory: s.memory,
+            ftol: s.ftol,
+            pgtol: s.pgtol,
+            preview: s.preview,
+            preview_side: s.preview_side,
+            initial_alpha: s.initial_alpha,
+        }
+    }
+}
+
+impl SolveNodeParams {
+    /// The library's parameters.
+    #[must_use]
+    pub fn to_solve_params(&self) -> SolveParams {
+        SolveParams {
+            weights: Weights {
+                polynomial: self.w_polynomial,
+                opaque: self.w_opaque,
+                spatial: self.w_spatial,
+                flow: self.w_flow,
+                edge: self.w_edge,
+            },
+            edge_form: self.edge_form,
+            coarsest_side: self.coarsest_side,
+            max_evals: self.max_evals,
+            memory: self.memory,
+            ftol: self.ftol,
+            pgtol: self.pgtol,
+            preview: self.preview,
+            preview_side: self.preview_side,
+            initial_alpha: self.initial_alpha,
+        }
+    }
+}
+
+/// The painting as sRGB-encoded RGB triples (the space Tan et al. and the palette work in).
+fn srgb_pixels(img: &Image) -> Result<Vec<[f32; 3]>, NodeError> {
+    let c = img.channels();
+    let s = img.as_slice();
+    match c {
+        1 | 2 => Ok(s.chunks_exact(c).map(|p| [oetf(p[0]); 3]).collect()),
+        3 | 4 => Ok(s
+            .chunks_exact(c)
+            .map(|p| [oetf(p[0]), oetf(p[1]), oetf(p[2])])
+            .collect()),
+        _ => Err(NodeError::msg(format!(
+            "layers.solve: images with {c} channels are not supported"
+        ))),
+    }
+}
+
+fn linear_image(width: usize, height: usize, px: &[[f32; 3]]) -> Image {
+    let data: Vec<f32> = px.iter().flat_map(|p| p.map(eotf)).collect();
+    Image::from_vec(width, height, 3, data).expect("sizes agree")
+}
+
+/// `layers.solve`.
+pub struct Solve;
+impl Node for Solve {
+    const KIND: &'static str = "layers.solve";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Per-pixel opacities of single-colour layers (thesis §4.1.2–4.1.3).\n\
+        Explains the painting as the palette's colours composited \"over\" an opaque background \
+        (Eq. 4.1/4.2) and minimises E = ω_p E_polynomial + ω_o E_opaque + ω_s E_spatial + \
+        ω_f E_flow + ω_e E_edge (Eq. 4.3 / 4.9) over α ∈ [0, 1] with a bounded quasi-Newton \
+        method (projected L-BFGS, analytic gradients) on an image pyramid, each level starting \
+        from the upsampled coarser solution. Defaults: Eq. 4.9. E_opaque carries Tan et al.'s \
+        minus sign (it rewards transparent layers: sparse opacities). Colours are compared \
+        sRGB-encoded, as the palette is built. `preview` stops at a low resolution.";
+    type Params = SolveNodeParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>("image", "the painting (linear light; grey or colour)")
+            .input::<Palette>("palette", "layer colours, background first (palette.hull)")
+            .optional_input::<FlowField>("flow", "edge tangent flow for E_flow (flow.etf)")
+            .optional_input::<Image>("lines", "coherent lines for E_edge (flow.coherent_lines)")
+            .output::<LayerStack>("layers", "the palette and every layer's opacity")
+            .output::<Image>("recomposite", "the layers composited (Eq. 4.2), linear RGB")
+            .output::<Image>(
+                "error",
+                "per-pixel RMS reconstruction error, sRGB [0, 1] units, 1 channel",
+            )
+            .output::<String>(
+                "report",
+                "RMSE (0–255), palette and per-level solver figures as JSON",
+            );
+    }
+    fn run(params: &SolveNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let img = io.input::<Image>("image")?;
+        let palette = io.input::<Palette>("palette")?;
+        let flow = io.optional_input::<FlowField>("flow")?;
+        let lines = io.optional_input::<Image>("lines")?;
+        let (w, h) = (img.width(), img.height());
+        if params.w_flow != 0.0 && flow.is_none() {
+            return Err(NodeError::msg(format!(
+                "w_flow = {} but no `flow` input: connect a flow.etf output, or set w_flow: 0 (Eq. 4.3)",
+                params.w_flow
+            )));
+        }
+        if params.w_edge != 0.0 && lines.is_none() {
+            return Err(NodeError::msg(format!(
+                "w_edge = {} but no `lines` input: connect a flow.coherent_lines output, or set w_edge: 0 (Eq. 4.3)",
+                params.w_edge
+            )));
+        }
+        let tangents = match flow {
+            Some(f) if f.size() != (w, h) => {
+                let (fw, fh) = f.size();
+                return Err(NodeError::msg(format!(
+                    "the flow is {fw}x{fh} but the image is {w}x{h}"
+                )));
+            }
+            Some(f) => Some(f.tangents()),
+            None => None,
+        };
+        let mask = match lines {
+            Some(l) if (l.width(), l.height()) != (w, h) => {
+                return Err(NodeError::msg(format!(
+                    "the lines are {}x{} but the image is {w}x{h}",
+                    l.width(),
+                    l.height()
+                )));
+            }
+            Some(l) => Some(relievo_nodes_flow::lines_mask(l)),
+            None => None,
+        };
+        let px = srgb_pixels(img)?;
+        let input = SolveInput {
+            width: w,
+            height: h,
+            image: &px,
+            palette: palette.colors(),
+            flow: tangents,
+            lines: mask.as_deref(),
+        };
+        let out =
+            solve(&input, &params.to_solve_params()).map_err(|e| NodeError::msg(e.to_string()))?;
+        let report = serde_json::json!({
+            "width": out.width,
+            "height": out.height,
+            "layers": palette.len(),
+            "rmse_0_255": out.rmse_255,
+            "palette_srgb_0_255": palette.to_u8(),
+            "levels": out.levels,
+        });
+        let stack = LayerStack {
+            width: out.width,
+            height: out.height,
+            palette: palette.colors().to_vec(),
+            alphas: out.alphas,
+        };
+        io.set(
+            "report",
+            serde_json::to_string_pretty(&report).expect("report serialises"),
+        );
+        io.set(
+            "recomposite",
+            linear_image(out.width, out.height, &out.recomposite),
+        );
+        io.set(
+            "error",
+            Image::from_vec(out.width, out.height, 1, out.error).expect("sizes agree"),
+        );
+        io.set("layers", stack);
+        Ok(())
+    }
+}
+
+/// Parameters of `layers.save`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SaveParams {
+    /// Output directory, relative to the graph file. Writes `layer_0.png` … (RGBA: the layer's
+    /// colour with its opacity as alpha; layer 0 is the opaque background), `alpha_1.png` …
+    /// (opacity as grey) and `layers.png`, a contact sheet of every layer over a checkerboard.
+    pub dir: String,
+}
+
+/// `layers.save`.
+pub struct Save;
+impl Node for Save {
+    const KIND: &'static str = "layers.save";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Saves a layer stack as PNGs: one RGBA image per layer, each opacity \
+        map as grey, and a contact sheet (every layer over a checkerboard, side by side).";
+    type Params = SaveParams;
+    fn ports(p: &mut Ports) {
+        p.input::<LayerStack>("layers", "the layers to save");
+    }
+    fn run(params: &SaveParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        if params.dir.is_empty() {
+            return Err(NodeError::msg("layers.save needs `dir`"));
+        }
+        let stack = io.input::<LayerStack>("layers")?;
+        let dir = io.resolve(&params.dir);
+        let opts = EncodeOptions::default();
+        for i in 0..stack.len() {
+            io.write_file(
+                &dir.join(format!("layer_{i}.png")),
+                &encode_png(&stack.rgba(i), &opts)?,
+            )?;
+            if i > 0 {
+                let linear = EncodeOptions {
+                    transfer: relievo_nodes_image::io::Transfer::Linear,
+                    ..opts
+                };
+                io.write_file(
+                    &dir.join(format!("alpha_{i}.png")),
+                    &encode_png(&stack.alpha_image(i), &linear)?,
+                )?;
+            }
+        }
+        io.write_file(
+            &dir.join("layers.png"),
+            &encode_png(&contact_sheet(stack), &opts)?,
+        )?;
+        Ok(())
+    }
+}
+
+/// Every layer over a light checkerboard, side by side with a 4-pixel gap (linear RGB).
+#[must_use]
+pub fn contact_sheet(stack: &LayerStack) -> Image {
+    let (w, h, n) = (stack.width, stack.height, stack.len());
+    let gap = 4;
+    let sw = n * w + (n.saturating_sub(1)) * gap;
+    let mut data = vec![1.0f32; sw * h * 3];
+    for i in 0..n {
+        let col = stack.palette[i].map(eotf);
+        let a = stack.alpha(i);
+        for y in 0..h {
+            for x in 0..w {
+                let check = if ((x / 8) + (y / 8)) % 2 == 0 {
+                    0.8
+                } else {
+                    0.55
+                };
+                let al = a[y * w + x];
+                let o = (y * sw + i * (w + gap) + x) * 3;
+                for c in 0..3 {
+                    data[o + c] = al * col[c] + (1.0 - al) * check;
+                }
+            }
+        }
+    }
+    Image::from_vec(sw, h, 3, data).expect("sizes agree")
+}
+
+/// Parameters of `layers.coherent_rmse`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct CoherentRmseParams {
+    /// Name of the painting in the table.
+    pub painting: String,
+    /// Label of the `layers` column (e.g. `Eq. 4.9`).
+    pub label: String,
+    /// Label of the `baseline` column (e.g. `Eq. 4.3`).
+    pub baseline_label: String,
+    /// Optional CSV file (relative to the graph file): painting, layers, layer, one column per stack.
+    pub csv: String,
+    /// Optional text file with the readable table.
+    pub table: String,
+}
+
+/// `layers.coherent_rmse`.
+pub struct CoherentRmseNode;
+impl Node for CoherentRmseNode {
+    const KIND: &'static str = "layers.coherent_rmse";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Opacity RMSE of coherent lines on layers (thesis Table 4.1).\n\
+        Per layer (background excluded), RMSE = Σ_l sqrt(Σ_j (α_{l,j} − ᾱ_l)² / n_l) over the \
+        coherent lines l (8-connected components of the line mask). With a `baseline` stack \
+        (e.g. Eq. 4.3 beside Eq. 4.9) both columns are reported and the layers where `layers` \
+        is lower are counted. Output: the readable table; optionally CSV and text files.";
+    type Params = CoherentRmseParams;
+    fn ports(p: &mut Ports) {
+        p.input::<LayerStack>("layers", "the layers to score")
+            .optional_input::<LayerStack>(
+                "baseline",
+                "layers to compare against, same palette size",
+            )
+            .input::<Image>(
+                "lines",
+                "coherent lines (flow.coherent_lines), the stack's size",
+            )
+            .optional_input::<Image>(
+                "painting",
+                "the painting, to report each stack's reconstruction RMSE too",
+            )
+            .output::<String>("table", "the Table 4.1 comparison as readable text");
+    }
+    fn run(params: &CoherentRmseParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let stack = io.input::<LayerStack>("layers")?;
+        let baseline = io.optional_input::<LayerStack>("baseline")?;
+        let lines = io.input::<Image>("lines")?;
+        let score = |s: &LayerStack| -> Result<CoherentRmse, NodeError> {
+            if (lines.width(), lines.height()) != (s.width, s.height) {
+                return Err(NodeError::msg(format!(
+                    "the lines are {}x{} but the layers are {}x{} (a preview solve is smaller: score full solves)",
+                    lines.width(),
+                    lines.height(),
+                    s.width,
+                    s.height
+                )));
+            }
+            Ok(coherent_rmse(
+                &s.alphas,
+                s.len() - 1,
+                &relievo_nodes_flow::lines_mask(lines),
+                s.width,
+                s.height,
+            ))
+        };
+        let a = score(stack)?;
+        let b = baseline.map(|b| {
+            if b.len() != stack.len() {
+                return Err(NodeError::msg(format!(
+                    "the baseline has {} layers, the stack {}",
+                    b.len(),
+                    stack.len()
+                )));
+            }
+            score(b)
+        });
+        let b = b.transpose()?;
+        let (csv, mut table) = table_4_1(params, stack.len(), &a, b.as_ref());
+        if let Some(p) = io.optional_input::<Image>("painting")? {
+            let px = srgb_pixels(p)?;
+            let rmse = |s: &LayerStack| -> Result<f64, NodeError> {
+                if px.len() != s.width * s.height {
+                    return Err(NodeError::msg(format!(
+                        "the painting is {}x{} but the layers are {}x{}",
+                        p.width(),
+                        p.height(),
+                        s.width,
+                        s.height
+                    )));
+                }
+                let sq: f64 = s
+                    .composite_srgb()
+                    .iter()
+                    .zip(&px)
+                    .map(|(c, q)| (0..3).map(|k| f64::from(c[k] - q[k]).powi(2)).sum::<f64>())
+                    .sum();
+                Ok((sq / (3 * px.len()) as f64).sqrt() * 255.0)
+            };
+            let label = if params.label.is_empty() {
+                "layers"
+            } else {
+                &params.label
+            };
+            let _ = write!(
+                table,
+                "reconstruction RMSE (0–255): {label} {:.3}",
+                rmse(stack)?
+            );
+            if let Some(b) = baseline {
+                let base = if params.baseline_label.is_empty() {
+                    "baseline"
+                } else {
+                    &params.baseline_label
+                };
+                let _ = write!(table, ", {base} {:.3}", rmse(b)?);
+            }
+            table.push('\n');
+        }
+        if !params.csv.is_empty() {
+            io.write_file(&io.resolve(&params.csv), csv.as_bytes())?;
+        }
+        if !params.table.is_empty() {
+            io.write_file(&io.resolve(&params.table), table.as_bytes())?;
+        }
+        io.set("table", table);
+        Ok(())
+    }
+}
+
+/// The CSV and the readable table of Table 4.1 for one painting.
+fn table_4_1(
+    p: &CoherentRmseParams,
+    n: usize,
+    a: &CoherentRmse,
+    b: Option<&CoherentRmse>,
+) -> (String, String) {
+    let label = if p.label.is_empty() {
+        "layers"
+    } else {
+        &p.label
+    };
+    let base = if p.baseline_label.is_empty() {
+        "baseline"
+    } else {
+        &p.baseline_label
+    };
+    let painting = if p.painting.is_empty() {
+        "painting"
+    } else {
+        &p.painting
+    };
+    let mut csv = String::from("painting,layers,layer");
+    let mut table = format!(
+        "Opacity RMSE of coherent lines on layers ({} lines, {} pixels)\n\n",
+        a.lines, a.line_pixels
+    );
+    let _ = write!(table, "{:<20} {:>6} {:>5}", "painting", "layers", "layer");
+    if b.is_some() {
+        let _ = write!(csv, ",{base}");
+        let _ = write!(table, " {base:>12}");
+    }
+    let _ = writeln!(csv, ",{label}");
+    let _ = writeln!(table, " {label:>12}");
+    let mut lower = 0;
+    for (i, va) in a.per_layer.iter().enumerate() {
+        let _ = write!(csv, "{painting},{n},{}", i + 1);
+        let _ = write!(table, "{painting:<20} {n:>6} {:>5}", i + 1);
+        if let Some(b) = b {
+            let vb = b.per_layer[i];
+            lower += usize::from(*va < vb);
+            let _ = write!(csv, ",{vb:.4}");
+            let _ = write!(table, " {vb:>12.4}");
+        }
+        let _ = writeln!(csv, ",{va:.4}");
+        let _ = writeln!(table, " {va:>12.4}");
+    }
+    if b.is_some() {
+        let _ = writeln!(
+            table,
+            "\n{label} is lower than {base} on {lower} of {} layers",
+            a.per_layer.len()
+        );
+    }
+    (csv, table)
+}

@@ -1,0 +1,540 @@
+//! Multi-resolution bounded solve of the layer opacities.
+
+use crate::composite::composite_pixel;
+use crate::energy::{EdgeForm, Energy, Weights};
+use crate::lbfgs;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// What to decompose.
+#[derive(Clone, Copy, Debug)]
+pub struct SolveInput<'a> {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// The painting, sRGB in `[0, 1]`, row-major.
+    pub image: &'a [[f32; 3]],
+    /// Layer colours in layer order, sRGB in `[0, 1]`; `palette[0]` is the opaque background.
+    pub palette: &'a [[f32; 3]],
+    /// Edge tangent flow per pixel (unit or zero vectors), for `E_flow`.
+    pub flow: Option<&'a [[f32; 2]]>,
+    /// Coherent-line pixels, for `E_edge`.
+    pub lines: Option<&'a [bool]>,
+}
+
+/// How to solve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolveParams {
+    /// Term weights (defaults: Eq. 4.9).
+    pub weights: Weights,
+    /// Form of the coherent-line term.
+    pub edge_form: EdgeForm,
+    /// The pyramid is halved until the longer side is at most this (the coarsest level).
+    pub coarsest_side: usize,
+    /// Function evaluations allowed per pyramid level (the coarsest gets four times as many).
+    pub max_evals: usize,
+    /// Quasi-Newton memory (number of correction pairs).
+    pub memory: usize,
+    /// Stop a level when an iteration lowers the energy by less than this fraction.
+    pub ftol: f64,
+    /// Stop a level when the projected gradient (of the pixel-summed energy) is below this.
+    pub pgtol: f64,
+    /// Stop at a low resolution for a quick look (thesis 6.3: choosing n interactively).
+    pub preview: bool,
+    /// The longer side of the preview resolution.
+    pub preview_side: usize,
+    /// Opacity everywhere at the start of the coarsest level.
+    pub initial_alpha: f64,
+}
+
+impl Default for SolveParams {
+    fn default() -> Self {
+        SolveParams {
+            weights: Weights::default(),
+            edge_form: EdgeForm::default(),
+            coarsest_side: 32,
+            max_evals: 150,
+            memory: 10,
+            ftol: 1e-7,
+            pgtol: 1e-6,
+            preview: false,
+            preview_side: 64,
+            initial_alpha: 0.5,
+        }
+    }
+}
+
+/// One level of the pyramid, as solved.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LevelReport {
+    /// Level width.
+    pub width: usize,
+    /// Level height.
+    pub height: usize,
+    /// Energy and gradient evaluations used.
+    pub evals: usize,
+    /// Final energy (mean per pixel, Eq. 4.3/4.9 scale).
+    pub energy: f64,
+    /// Wall time in seconds.
+    pub seconds: f64,
+}
+
+/// The result.
+#[derive(Clone, Debug)]
+pub struct SolveOutput {
+    /// Width of the solved level (the input's, unless `preview`).
+    pub width: usize,
+    /// Height of the solved level.
+    pub height: usize,
+    /// Opacities, pixel-major: `m = palette − 1` values per pixel (background excluded; it is 1).
+    pub alphas: Vec<f32>,
+    /// The composite of the layers (Eq. 4.2), sRGB `[0, 1]`.
+    pub recomposite: Vec<[f32; 3]>,
+    /// Per-pixel reconstruction error ‖composite − painting‖ / √3, sRGB `[0, 1]` scale.
+    pub error: Vec<f32>,
+    /// RMSE of the composite against the painting over all channels, 0–255 scale.
+    pub rmse_255: f64,
+    /// The levels solved, coarsest first.
+    pub levels: Vec<LevelReport>,
+}
+
+/// A bad input.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LayersError {
+    /// Sizes that do not fit.
+    #[error("layers.solve: {0}")]
+    Shape(String),
+    /// A non-finite input value.
+    #[error("layers.solve: {0} contains NaN or infinite values")]
+    NotFinite(&'static str),
+}
+
+struct Level {
+    width: usize,
+    height: usize,
+    image: Vec<[f32; 3]>,
+    flow: Option<Vec<[f32; 2]>>,
+    lines: Option<Vec<bool>>,
+}
+
+fn downsample(l: &Level) -> Level {
+    let (w2, h2) = (l.width.div_ceil(2), l.height.div_ceil(2));
+    let mut image = Vec::with_capacity(w2 * h2);
+    let mut flow = l.flow.as_ref().map(|_| Vec::with_capacity(w2 * h2));
+    let mut lines = l.lines.as_ref().map(|_| Vec::with_capacity(w2 * h2));
+    for y in 0..h2 {
+        for x in 0..w2 {
+            let mut acc = [0.0f32; 3];
+            let mut cnt = 0.0f32;
+            let mut on_line = false;
+            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                let (sx, sy) = (2 * x + dx, 2 * y + dy);
+                if sx < l.width && sy < l.height {
+                    let p = sy * l.width + sx;
+                    for c in 0..3 {
+                        acc[c] += l.image[p][c];
+                    }
+                    cnt += 1.0;
+                    if let Some(ls) = &l.lines {
+                        on_line |= ls[p];
+                    }
+                }
+            }
+            image.push(acc.map(|v| v / cnt));
+            // The tangent's sign is arbitrary, so vectors are not averaged: take the block's first.
+            if let (Some(f), Some(src)) = (&mut flow, &l.flow) {
+                f.push(src[2 * y * l.width + 2 * x]);
+            }
+            if let Some(ls) = &mut lines {
+                ls.push(on_line);
+            }
+        }
+    }
+    Level {
+        width: w2,
+        height: h2,
+        image,
+        flow,
+        lines,
+    }
+}
+
+/// Bilinear upsampling of pixel-major opacities (`m` per pixel) from `(w0, h0)` to `(w, h)`.
+fn upsample(a: &[f64], m: usize, w0: usize, h0: usize, w: usize, h: usize) -> Vec<f64> {
+    let mut out = vec![0.0; w * h * m];
+    let sx = w0 as f64 / w as f64;
+    let sy = h0 as f64 / h as f64;
+    for y in 0..h {
+        let fy = ((y as f64 + 0.5) * sy - 0.5).clamp(0.0, (h0 - 1) as f64);
+        let y0 = fy.floor() as usize;
+        let y1 = (y0 + 1).min(h0 - 1);
+        let ty = fy - y0 as f64;
+        for x in 0..w {
+            let fx = ((x as f64 + 0.5) * sx - 0.5).clamp(0.0, (w0 - 1) as f64);
+            let x0 = fx.floor() as usize;
+            let x1 = (x0 + 1).min(w0 - 1);
+            let tx = fx - x0 as f64;
+            for i in 0..m {
+                let v = |xx: usize, yy: usize| a[(yy * w0 + xx) * m + i];
+                let top = v(x0, y0) * (1.0 - tx) + v(x1, y0) * tx;
+                let bot = v(x0, y1) * (1.0 - tx) + v(x1, y1) * tx;
+                out[(y * w + x) * m + i] = (top * (1.0 - ty) + bot * ty).clamp(0.0, 1.0);
+            }
+        }
+    }
+    out
+}
+
+/// Solves one level from `x0` by projected L-BFGS over `[0, 1]` ([`crate::lbfgs`]); returns the
+/// point, the evaluations used and its energy (mean per pixel). The energy is minimised summed
+/// over pixels (not averaged) so that gradients are O(1) per variable whatever the level size.
+fn solve_level(
+    e: &Energy,
+    x0: Vec<f64>,
+    max_evals: usize,
+    p: &SolveParams,
+    npx: usize,
+) -> (Vec<f64>, usize, f64) {
+    let scale = npx as f64;
+    let opts = lbfgs::Options {
+        memory: p.memory.max(1),
+        max_evals,
+        ftol: p.ftol,
+        pgtol: p.pgtol,
+    };
+    let out = lbfgs::minimize(
+        |x, g| {
+            let f = e.eval(x, g) * scale;
+            g.iter_mut().for_each(|v| *v *= scale);
+            f
+        },
+        x0,
+        0.0,
+        1.0,
+        &opts,
+    );
+    (out.x, out.evals, out.f / scale)
+}
+
+/// Decomposes the painting into layers (thesis §4.1.2–4.1.3): minimises Eq. 4.3 / 4.9 over
+/// `α ∈ [0, 1]` with a projected L-BFGS (bounded quasi-Newton) on an image pyramid, each level starting from the bilinear
+/// upsampling of the coarser solution.
+///
+/// # Errors
+/// [`LayersError`] for sizes that do not fit, fewer than two palette colours, or non-finite
+/// values.
+pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput, LayersError> {
+    let (w, h) = (input.width, input.height);
+    let n = w * h;
+    if w == 0 || h == 0 {
+        return Err(LayersError::Shape(format!("empty image ({w}x{h})")));
+    }
+    if input.image.len() != n {
+        return Err(LayersError::Shape(format!(
+            "image has {} pixels, expected {w}x{h}",
+            input.image.len()
+        )));
+    }
+    if input.palette.len() < 2 {
+        return Err(LayersError::Shape(format!(
+            "the palette needs a background and at least one layer colour, got {}",
+            input.palette.len()
+        )));
+    }
+    if input.flow.is_some_and(|f| f.len() != n) || input.lines.is_some_and(|l| l.len() != n) {
+        return Err(LayersError::Shape(
+            "flow or lines do not match the image size".into(),
+        ));
+    }
+    if input.image.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(LayersError::NotFinite("the image"));
+    }
+    if input.palette.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(LayersError::NotFinite("the palette"));
+    }
+    let m = input.palette.len() - 1;
+    let mut levels = vec![Level {
+        width: w,
+        height: h,
+        image: input.image.to_vec(),
+        flow: input.flow.map(<[_]>::to_vec),
+        lines: input.lines.map(<[_]>::to_vec),
+    }];
+    while levels
+        .last()
+        .is_some_and(|l| l.width.max(l.height) > params.coarsest_side.max(2))
+    {
+        let next = downsample(levels.last().expect("non-empty"));
+        levels.push(next);
+    }
+    // Solve from the coarsest level up (to the preview level when previewing).
+    let stop = if params.preview {
+        levels
+            .iter()
+            .rposition(|l| l.width.max(l.height) > params.preview_side)
+            .map_or(levels.len() - 1, |i| (i + 1).min(levels.len() - 1))
+    } else {
+        0
+    };
+    let mut x: Vec<f64> = Vec::new();
+    let mut prev: Option<(usize, usize)> = None;
+    let mut reports = Vec::new();
+    for li in (stop..levels.len()).rev() {
+        let l = &levels[li];
+        let t0 = Instant::now();
+        let x0 = match prev {
+            None => vec![params.initial_alpha.clamp(0.0, 1.0); l.width * l.height * m],
+            Some((pw, ph)) => upsample(&x, m, pw, ph, l.width, l.height),
+        };
+        let level_input = SolveInput {
+            width: l.width,
+            height: l.height,
+            image: &l.image,
+            palette: input.palette,
+            flow: l.flow.as_deref(),
+            lines: l.lines.as_deref(),
+        };
+        let e = Energy::new(&level_input, params.weights, params.edge_form);
+        let budget = if prev.is_none() {
+            4 * params.max_evals
+        } else {
+            params.max_evals
+        };
+        let (sol, evals, energy) = solve_level(&e, x0, budget.max(1), params, l.width * l.height);
+        reports.push(LevelReport {
+            width: l.width,
+            height: l.height,
+            evals,
+            energy,
+            seconds: t0.elapsed().as_secs_f64(),
+        });
+        x = sol;
+        prev = Some((l.width, l.height));
+    }
+    let l = &levels[stop];
+    let alphas: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+    let recomposite: Vec<[f32; 3]> = alphas
+        .chunks_exact(m)
+        .map(|a| composite_pixel(input.palette, a))
+        .collect();
+    let mut sq = 0.0f64;
+    let error: Vec<f32> = recomposite
+        .iter()
+        .zip(&l.image)
+        .map(|(c, p)| {
+            let d: f64 = (0..3).map(|k| f64::from(c[k] - p[k]).powi(2)).sum();
+            sq += d;
+            (d / 3.0).sqrt() as f32
+        })
+        .collect();
+    let rmse_255 = (sq / (3.0 * (l.width * l.height) as f64)).sqrt() * 255.0;
+    Ok(SolveOutput {
+        width: l.width,
+        height: l.height,
+        alphas,
+        recomposite,
+        error,
+        rmse_255,
+        levels: reports,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Strokes of 4 distinct colours (plus white background), opaque-ish, on a 64×48 canvas.
+    /// Width, height, painting, palette, and each layer's true stroke mask.
+    type Strokes = (usize, usize, Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<Vec<bool>>);
+
+    fn strokes() -> Strokes {
+        let (w, h) = (64, 48);
+        let palette = vec![
+            [1.0, 1.0, 1.0],
+            [0.85, 0.1, 0.1],
+            [0.1, 0.6, 0.2],
+            [0.1, 0.2, 0.8],
+            [0.95, 0.8, 0.1],
+        ];
+        let mut img = vec![palette[0]; w * h];
+        let mut truth = vec![vec![false; w * h]; 4];
+        let shapes: [(usize, usize, usize, usize); 4] = [
+            (4, 4, 30, 14),
+            (20, 10, 50, 24),
+            (8, 28, 40, 44),
+            (44, 20, 60, 44),
+        ];
+        for (k, &(x0, y0, x1, y1)) in shapes.iter().enumerate() {
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let p = y * w + x;
+                    let a = 0.95f32;
+                    for c in 0..3 {
+                        img[p][c] = a * palette[k + 1][c] + (1.0 - a) * img[p][c];
+                    }
+                    for t in &mut truth {
+                        t[p] = false;
+                    }
+                    truth[k][p] = true;
+                }
+            }
+        }
+        (w, h, img, palette, truth)
+    }
+
+    #[test]
+    fn recovers_each_strokes_layer() {
+        let (w, h, img, palette, truth) = strokes();
+        let input = SolveInput {
+            width: w,
+            height: h,
+            image: &img,
+            palette: &palette,
+            flow: None,
+            lines: None,
+        };
+        let params = SolveParams {
+            weights: Weights::EQ_4_3,
+            max_evals: 400,
+            ..SolveParams::default()
+        };
+        let out = solve(&input, &params).unwrap();
+        assert!(out.alphas.iter().all(|a| (0.0..=1.0).contains(a)));
+        assert!(out.rmse_255 < 3.0, "rmse {}", out.rmse_255);
+        let m = palette.len() - 1;
+        for (k, t) in truth.iter().enumerate() {
+            let (mut inter, mut union) = (0, 0);
+            for p in 0..w * h {
+                let pred = out.alphas[p * m + k] > 0.5;
+                inter += usize::from(pred && t[p]);
+                union += usize::from(pred || t[p]);
+            }
+            let iou = inter as f64 / union as f64;
+            assert!(iou > 0.9, "layer {k}: IoU {iou}");
+        }
+    }
+
+    #[test]
+    fn recomposite_is_exactly_the_composite_of_the_layers() {
+        let (w, h, img, palette, _) = strokes();
+        let input = SolveInput {
+            width: w,
+            height: h,
+            image: &img,
+            palette: &palette,
+            flow: None,
+            lines: None,
+        };
+        let out = solve(
+            &input,
+            &SolveParams {
+                max_evals: 20,
+                ..SolveParams::default()
+            },
+        )
+        .unwrap();
+        let m = palette.len() - 1;
+        for p in 0..w * h {
+            assert_eq!(
+                out.recomposite[p],
+                composite_pixel(&palette, &out.alphas[p * m..(p + 1) * m])
+            );
+        }
+    }
+
+    #[test]
+    fn preview_stops_at_low_resolution() {
+        let (w, h, img, palette, _) = strokes();
+        let input = SolveInput {
+            width: w,
+            height: h,
+            image: &img,
+            palette: &palette,
+            flow: None,
+            lines: None,
+        };
+        let out = solve(
+            &input,
+            &SolveParams {
+                preview: true,
+                preview_side: 32,
+                coarsest_side: 16,
+                ..SolveParams::default()
+            },
+        )
+        .unwrap();
+        assert_eq!((out.width, out.height), (32, 24));
+        assert_eq!(out.levels.len(), 2);
+    }
+
+    #[test]
+    fn same_result_at_any_thread_count() {
+        let (w, h, img, palette, _) = strokes();
+        let input = SolveInput {
+            width: w,
+            height: h,
+            image: &img,
+            palette: &palette,
+            flow: None,
+            lines: None,
+        };
+        let run = |t| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                solve(
+                    &input,
+                    &SolveParams {
+                        max_evals: 60,
+                        ..SolveParams::default()
+                    },
+                )
+                .unwrap()
+                .alphas
+            })
+        };
+        assert_eq!(run(1), run(2));
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let img = vec![[0.5f32; 3]; 4];
+        let pal = vec![[1.0f32; 3]];
+        let input = SolveInput {
+            width: 2,
+            height: 2,
+            image: &img,
+            palette: &pal,
+            flow: None,
+            lines: None,
+        };
+        assert!(solve(&input, &SolveParams::default()).is_err());
+        let pal = vec![[1.0f32; 3], [0.0; 3]];
+        let input = SolveInput {
+            width: 3,
+            height: 2,
+            image: &img,
+            palette: &pal,
+            flow: None,
+            lines: None,
+        };
+        assert!(solve(&input, &SolveParams::default()).is_err());
+        let bad = vec![[f32::NAN; 3]; 4];
+        let input = SolveInput {
+            width: 2,
+            height: 2,
+            image: &bad,
+            palette: &pal,
+            flow: None,
+            lines: None,
+        };
+        assert!(matches!(
+            solve(&input, &SolveParams::default()),
+            Err(LayersError::NotFinite(_))
+        ));
+    }
+}
