@@ -6,8 +6,8 @@
 
 pub mod cli;
 pub mod eval;
-pub mod synth;
 mod render;
+pub mod synth;
 
 pub use relievo_exec as exec;
 pub use relievo_graph as graph;

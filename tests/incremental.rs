@@ -273,9 +273,11 @@ fn long_nodes_report_progress_to_the_reporter() {
     use relievo::node::{Progress, ProgressSink};
     use std::sync::{Arc, Mutex};
 
+    /// Per bar: node id, label, total, last position, finished.
+    type Bars = Arc<Mutex<Vec<(String, String, u64, u64, bool)>>>;
     #[derive(Default)]
-    struct Rec(Arc<Mutex<Vec<(String, String, u64, u64, bool)>>>);
-    struct Sink(Arc<Mutex<Vec<(String, String, u64, u64, bool)>>>, usize);
+    struct Rec(Bars);
+    struct Sink(Bars, usize);
     impl ProgressSink for Sink {
         fn set(&self, pos: u64) {
             self.0.lock().unwrap()[self.1].3 = pos;

@@ -201,6 +201,87 @@ impl Energy {
         }
     }
 
+    /// A positive approximation of the Hessian's diagonal at `x` (pixel-major, one entry per
+    /// unknown): the Gauss–Newton diagonal `2 ω_p/(K N) Σ_c (∂c_c/∂α_i)²` of `E_polynomial`,
+    /// the exact diagonals of the spatial, flow and edge terms, and a floor of 1 % of the
+    /// polynomial scale (a layer hidden under an opaque one has no curvature of its own). The
+    /// concave `E_opaque` is left out. Its inverse is the solver's variable scaling.
+    ///
+    /// # Panics
+    /// When `x` is not [`Energy::len`] long.
+    #[must_use]
+    pub fn curvature_diagonal(&self, x: &[f64]) -> Vec<f64> {
+        let (w, h, m) = (self.width, self.height, self.m);
+        let npx = w * h;
+        assert_eq!(x.len(), m * npx);
+        let nf = npx as f64;
+        let cp = self.weights.polynomial / (3.0 * nf);
+        let cs = self.weights.spatial / (m as f64 * nf);
+        let cf = self.weights.flow / (m as f64 * nf);
+        let ce = self.weights.edge;
+        let floor = 0.01 * 2.0 * cp.abs().max(1e-12 / nf);
+        let mut out = vec![0.0; m * npx];
+        out.par_chunks_mut(CHUNK * m)
+            .enumerate()
+            .for_each(|(ci, oc)| {
+                let mut below = vec![[0.0f64; 3]; m + 1];
+                for (k, op) in oc.chunks_mut(m).enumerate() {
+                    let p = ci * CHUNK + k;
+                    let a = &x[p * m..p * m + m];
+                    below[0] = self.palette[0];
+                    for i in 0..m {
+                        let col = self.palette[i + 1];
+                        for c in 0..3 {
+                            below[i + 1][c] = a[i] * col[c] + (1.0 - a[i]) * below[i][c];
+                        }
+                    }
+                    let (col, row) = (p % w, p / w);
+                    let mut coupling = floor;
+                    if cs != 0.0 {
+                        let deg = usize::from(col + 1 < w)
+                            + usize::from(row + 1 < h)
+                            + usize::from(col > 0)
+                            + usize::from(row > 0);
+                        coupling += 2.0 * cs * deg as f64;
+                    }
+                    if let Some(flow) = &self.flow {
+                        let [fa, fb, fw] = flow[p];
+                        let own =
+                            if col + 1 < w { fa } else { 0.0 } + if row + 1 < h { fb } else { 0.0 };
+                        coupling += 2.0 * cf * fw * own * own;
+                        if col > 0 {
+                            let [la, _, lw] = flow[p - 1];
+                            coupling += 2.0 * cf * lw * la * la;
+                        }
+                        if row > 0 {
+                            let [_, ub, uw] = flow[p - w];
+                            coupling += 2.0 * cf * uw * ub * ub;
+                        }
+                    }
+                    if let Some(lines) = &self.lines {
+                        let deg = lines[p].len() as f64;
+                        coupling += match self.edge_form {
+                            EdgeForm::SquaredLaplacian => 2.0 * ce * (deg * deg + deg),
+                            EdgeForm::Dirichlet => 2.0 * ce * deg,
+                        };
+                    }
+                    // ∂c/∂α_i = Π_{j>i}(1 − α_j)(C_i − c_{i−1}).
+                    let mut prod = 1.0;
+                    for i in (0..m).rev() {
+                        let colr = self.palette[i + 1];
+                        let mut j2 = 0.0;
+                        for c in 0..3 {
+                            let jc = prod * (colr[c] - below[i][c]);
+                            j2 += jc * jc;
+                        }
+                        op[i] = 2.0 * cp * j2 + coupling;
+                        prod *= 1.0 - a[i];
+                    }
+                }
+            });
+        out
+    }
+
     /// The energy at `x` (pixel-major opacities); writes its gradient into `grad`.
     /// Deterministic: partial sums are formed per fixed chunk and added in order, whatever the
     /// number of threads.
@@ -508,6 +589,36 @@ mod tests {
             },
             EdgeForm::SquaredLaplacian,
         );
+    }
+
+    #[test]
+    fn curvature_diagonal_matches_finite_differences_of_the_gradient() {
+        // Without the (left-out, concave) opaque term and at a point where the Gauss–Newton
+        // approximation is exact for the diagonal up to the residual term, compare with
+        // finite differences of the gradient of the quadratic terms alone.
+        let weights = Weights {
+            polynomial: 0.0,
+            opaque: 0.0,
+            spatial: 10.0,
+            flow: 10.0,
+            edge: 1.0,
+        };
+        let (e, x) = problem(weights, EdgeForm::SquaredLaplacian);
+        let diag = e.curvature_diagonal(&x);
+        let (mut g0, mut g1) = (vec![0.0; e.len()], vec![0.0; e.len()]);
+        e.eval(&x, &mut g0);
+        for k in (0..e.len()).step_by(5) {
+            let mut xp = x.clone();
+            xp[k] += 1e-4;
+            e.eval(&xp, &mut g1);
+            let fd = (g1[k] - g0[k]) / 1e-4;
+            // The floor is 1 % of the (here zero) polynomial scale: negligible.
+            assert!(
+                (fd - diag[k]).abs() < 1e-6 * (1.0 + fd.abs()),
+                "[{k}] {fd} vs {}",
+                diag[k]
+            );
+        }
     }
 
     #[test]

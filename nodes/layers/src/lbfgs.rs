@@ -92,10 +92,36 @@ fn dot32(a: &[f32], b: &[f64]) -> f64 {
 ///
 /// # Panics
 /// When `lo > hi`.
-pub fn minimize<F>(mut fg: F, mut x: Vec<f64>, lo: f64, hi: f64, opts: &Options) -> Outcome
+pub fn minimize<F>(fg: F, x: Vec<f64>, lo: f64, hi: f64, opts: &Options) -> Outcome
 where
     F: FnMut(&[f64], &mut [f64]) -> f64,
 {
+    minimize_scaled(fg, None, x, lo, hi, opts)
+}
+
+/// [`minimize`] with a fixed diagonal scaling `D` (positive, one entry per variable): the
+/// initial inverse Hessian of every two-loop recursion is `γ D` instead of `γ I`, with
+/// `γ = sᵀy / yᵀDy`. This is L-BFGS in the variables `D^{-1/2} x`, where the box stays a box;
+/// with `D` the inverse of the Hessian's diagonal it evens out curvatures that differ by orders
+/// of magnitude between variables (the coherent-line term of Eq. 4.8 is such a term).
+///
+/// # Panics
+/// When `lo > hi` or `scale` is not `x.len()` long.
+pub fn minimize_scaled<F>(
+    mut fg: F,
+    scale: Option<&[f64]>,
+    mut x: Vec<f64>,
+    lo: f64,
+    hi: f64,
+    opts: &Options,
+) -> Outcome
+where
+    F: FnMut(&[f64], &mut [f64]) -> f64,
+{
+    if let Some(sc) = scale {
+        assert_eq!(sc.len(), x.len(), "one scale per variable");
+    }
+    let dscale = |i: usize| scale.map_or(1.0, |s| s[i]);
     assert!(lo <= hi, "empty box");
     let n = x.len();
     for v in &mut x {
@@ -123,13 +149,15 @@ where
             .par_chunks_mut(CHUNK)
             .zip(d.par_chunks_mut(CHUNK))
             .zip(x.par_chunks(CHUNK).zip(g.par_chunks(CHUNK)))
-            .map(|((fr, dc), (xc, gc))| {
+            .enumerate()
+            .map(|(ci, ((fr, dc), (xc, gc)))| {
                 let (mut pg, mut gm) = (0.0f64, 0.0f64);
-                for (((fi, di), &xi), &gi) in fr.iter_mut().zip(dc).zip(xc).zip(gc) {
+                for (k, (((fi, di), &xi), &gi)) in fr.iter_mut().zip(dc).zip(xc).zip(gc).enumerate()
+                {
                     *fi = !((xi <= lo && gi > 0.0) || (xi >= hi && gi < 0.0));
                     *di = if *fi { gi } else { 0.0 };
                     if *fi {
-                        gm = gm.max(gi.abs());
+                        gm = gm.max(gi.abs() * dscale(ci * CHUNK + k));
                     }
                     pg = pg.max(((xi - gi).clamp(lo, hi) - xi).abs());
                 }
@@ -175,7 +203,7 @@ where
         next = pass(&mut d, |o, dc| {
             let mut acc = 0.0;
             for (i, di) in dc.iter_mut().enumerate() {
-                *di *= gamma;
+                *di *= gamma * dscale(o + i);
                 if let Some(y0) = y0 {
                     acc += f64::from(y0[o + i]) * *di;
                 }
@@ -227,7 +255,7 @@ where
             pass(&mut d, |o, dc| {
                 for (i, di) in dc.iter_mut().enumerate() {
                     *di = if fr[o + i] {
-                        -first_scale * gg[o + i]
+                        -first_scale * dscale(o + i) * gg[o + i]
                     } else {
                         0.0
                     };
@@ -292,7 +320,7 @@ where
                     *si = (xt[o + i] - x[o + i]) as f32;
                     *yi = (gt[o + i] - g[o + i]) as f32;
                     sy += f64::from(*si) * f64::from(*yi);
-                    yy += f64::from(*yi) * f64::from(*yi);
+                    yy += f64::from(*yi) * f64::from(*yi) * dscale(o + i);
                 }
                 (sy, yy)
             })

@@ -20,6 +20,7 @@ pub mod composite;
 pub mod energy;
 pub mod lbfgs;
 pub mod nodes;
+pub mod order;
 pub mod solve;
 pub mod stack;
 
@@ -27,5 +28,6 @@ pub use coherent::{CoherentRmse, coherent_rmse, line_components};
 pub use composite::{composite_pixel, recomposite};
 pub use energy::{EdgeForm, Energy, Terms, Weights};
 pub use nodes::register;
+pub use order::search_order;
 pub use solve::{LayersError, SolveInput, SolveOutput, SolveParams, solve};
 pub use stack::LayerStack;

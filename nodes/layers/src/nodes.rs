@@ -3,6 +3,7 @@
 
 use crate::coherent::{CoherentRmse, coherent_rmse};
 use crate::energy::{EdgeForm, Weights};
+use crate::order::search_order;
 use crate::solve::{SolveInput, SolveParams, solve};
 use crate::stack::LayerStack;
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
@@ -49,12 +50,30 @@ pub struct SolveNodeParams {
     pub ftol: f64,
     /// A level stops when the projected gradient is below this.
     pub pgtol: f64,
+    /// Scale each unknown by its inverse curvature (needed for the stiff coherent-line term).
+    pub scaling: bool,
     /// Stop at a low resolution for a quick look, e.g. to choose the palette size (thesis 6.3).
     pub preview: bool,
     /// Longer side of the preview resolution.
     pub preview_side: usize,
     /// Opacity of every layer at the start of the coarsest level.
     pub initial_alpha: f64,
+    /// Layer order: `Given` composites in the palette's order; `Search` tries swaps of two
+    /// layers (background included) scored by preview solves and keeps the order that
+    /// reconstructs the painting best (see `search_order`).
+    pub order: OrderChoice,
+    /// Longer side of the preview solves that score the orders in `Search`.
+    pub order_side: usize,
+}
+
+/// How `layers.solve` orders the layers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum OrderChoice {
+    /// The palette's order.
+    Given,
+    /// Local search over swaps, scored at preview resolution.
+    #[default]
+    Search,
 }
 
 impl Default for SolveNodeParams {
@@ -73,9 +92,12 @@ impl Default for SolveNodeParams {
             memory: s.memory,
             ftol: s.ftol,
             pgtol: s.pgtol,
+            scaling: s.scaling,
             preview: s.preview,
             preview_side: s.preview_side,
             initial_alpha: s.initial_alpha,
+            order: OrderChoice::Search,
+            order_side: 48,
         }
     }
 }
@@ -98,6 +120,7 @@ impl SolveNodeParams {
             memory: self.memory,
             ftol: self.ftol,
             pgtol: self.pgtol,
+            scaling: self.scaling,
             preview: self.preview,
             preview_side: self.preview_side,
             initial_alpha: self.initial_alpha,
@@ -138,14 +161,18 @@ impl Node for Solve {
         method (projected L-BFGS, analytic gradients) on an image pyramid, each level starting \
         from the upsampled coarser solution. Defaults: Eq. 4.9. E_opaque carries Tan et al.'s \
         minus sign (it rewards transparent layers: sparse opacities). Colours are compared \
-        sRGB-encoded, as the palette is built. `preview` stops at a low resolution.";
+        sRGB-encoded, as the palette is built. The layer order is searched by default (`order`). \
+        `preview` stops at a low resolution.";
     type Params = SolveNodeParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>("image", "the painting (linear light; grey or colour)")
             .input::<Palette>("palette", "layer colours, background first (palette.hull)")
             .optional_input::<FlowField>("flow", "edge tangent flow for E_flow (flow.etf)")
             .optional_input::<Image>("lines", "coherent lines for E_edge (flow.coherent_lines)")
-            .output::<LayerStack>("layers", "the palette and every layer's opacity")
+            .output::<LayerStack>(
+                "layers",
+                "the palette in compositing order and every layer's opacity",
+            )
             .output::<Image>("recomposite", "the layers composited (Eq. 4.2), linear RGB")
             .output::<Image>(
                 "error",
@@ -196,7 +223,7 @@ impl Node for Solve {
             None => None,
         };
         let px = srgb_pixels(img)?;
-        let input = SolveInput {
+        let given = SolveInput {
             width: w,
             height: h,
             image: &px,
@@ -204,20 +231,31 @@ impl Node for Solve {
             flow: tangents,
             lines: mask.as_deref(),
         };
-        let out =
-            solve(&input, &params.to_solve_params()).map_err(|e| NodeError::msg(e.to_string()))?;
+        let solve_params = params.to_solve_params();
+        let order: Vec<usize> = match params.order {
+            OrderChoice::Given => (0..palette.len()).collect(),
+            OrderChoice::Search => search_order(&given, &solve_params, params.order_side, 4)
+                .map_err(|e| NodeError::msg(e.to_string()))?,
+        };
+        let colors: Vec<[f32; 3]> = order.iter().map(|&i| palette.colors()[i]).collect();
+        let input = SolveInput {
+            palette: &colors,
+            ..given
+        };
+        let out = solve(&input, &solve_params).map_err(|e| NodeError::msg(e.to_string()))?;
         let report = serde_json::json!({
             "width": out.width,
             "height": out.height,
             "layers": palette.len(),
             "rmse_0_255": out.rmse_255,
-            "palette_srgb_0_255": palette.to_u8(),
+            "palette_srgb_0_255": order.iter().map(|&i| palette.to_u8()[i]).collect::<Vec<_>>(),
+            "order": order,
             "levels": out.levels,
         });
         let stack = LayerStack {
             width: out.width,
             height: out.height,
-            palette: palette.colors().to_vec(),
+            palette: colors,
             alphas: out.alphas,
         };
         io.set(

@@ -41,6 +41,10 @@ pub struct SolveParams {
     pub ftol: f64,
     /// Stop a level when the projected gradient (of the pixel-summed energy) is below this.
     pub pgtol: f64,
+    /// Scale every unknown by its inverse curvature (the Hessian's diagonal at the start of each
+    /// level): needed when the coherent-line term of Eq. 4.8 makes line pixels orders of
+    /// magnitude stiffer than the rest.
+    pub scaling: bool,
     /// Stop at a low resolution for a quick look (thesis 6.3: choosing n interactively).
     pub preview: bool,
     /// The longer side of the preview resolution.
@@ -55,10 +59,11 @@ impl Default for SolveParams {
             weights: Weights::default(),
             edge_form: EdgeForm::default(),
             coarsest_side: 32,
-            max_evals: 150,
-            memory: 10,
+            max_evals: 40,
+            memory: 5,
             ftol: 1e-7,
             pgtol: 1e-6,
+            scaling: true,
             preview: false,
             preview_side: 64,
             initial_alpha: 0.5,
@@ -204,12 +209,21 @@ fn solve_level(
         ftol: p.ftol,
         pgtol: p.pgtol,
     };
-    let out = lbfgs::minimize(
+    // Variable scaling by the inverse curvature at the start of the level (see
+    // `Energy::curvature_diagonal`); the solver minimises the pixel-summed energy.
+    let diag: Option<Vec<f64>> = p.scaling.then(|| {
+        e.curvature_diagonal(&x0)
+            .iter()
+            .map(|h| 1.0 / (h * scale))
+            .collect()
+    });
+    let out = lbfgs::minimize_scaled(
         |x, g| {
             let f = e.eval(x, g) * scale;
             g.iter_mut().for_each(|v| *v *= scale);
             f
         },
+        diag.as_deref(),
         x0,
         0.0,
         1.0,

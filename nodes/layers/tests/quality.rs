@@ -4,7 +4,7 @@
 
 use relievo_nodes_flow::{EtfParams, FdogParams, coherent_lines, edge_tangent_flow, lines_mask};
 use relievo_nodes_image::io::{ChannelMode, DecodeOptions, load};
-use relievo_nodes_layers::{SolveInput, SolveParams, Weights, coherent_rmse, solve};
+use relievo_nodes_layers::{SolveInput, SolveParams, Weights, coherent_rmse, search_order, solve};
 use relievo_nodes_palette::{HullParams, PaletteSize, hull_palette};
 use relievo_types::Image;
 use std::path::PathBuf;
@@ -132,13 +132,20 @@ fn reconstruction_is_no_worse_than_tan_with_our_palette() {
         )
         .unwrap();
         assert_eq!(palette.len(), r.n, "{}: palette size", r.image);
-        let input = SolveInput {
+        let given = SolveInput {
             width: img.width(),
             height: img.height(),
             image: &px,
             palette: palette.colors(),
             flow: None,
             lines: None,
+        };
+        // Our palette with the order `layers.solve` picks by default (a preview search).
+        let order = search_order(&given, &eq_4_3(), 48, 4).unwrap();
+        let colors: Vec<[f32; 3]> = order.iter().map(|&i| palette.colors()[i]).collect();
+        let input = SolveInput {
+            palette: &colors,
+            ..given
         };
         let out = solve(&input, &eq_4_3()).unwrap();
         eprintln!(
