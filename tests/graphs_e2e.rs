@@ -1,0 +1,116 @@
+//! The shipped graphs run as shipped: each is copied with `data/` into a temporary tree of the
+//! same layout, run with the `relievo` binary, and its outputs checked; a second run computes
+//! nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let name = e.file_name();
+        if name.to_string_lossy().starts_with('.') {
+            continue;
+        }
+        let (src, dst) = (e.path(), to.join(&name));
+        if src.is_dir() {
+            copy_dir(&src, &dst);
+        } else {
+            std::fs::copy(&src, &dst).unwrap();
+        }
+    }
+}
+
+/// A temporary tree with `graphs/` and `data/` copied from the repository.
+fn tree() -> tempfile::TempDir {
+    let t = tempfile::tempdir().unwrap();
+    copy_dir(&repo().join("graphs"), &t.path().join("graphs"));
+    copy_dir(&repo().join("data"), &t.path().join("data"));
+    t
+}
+
+fn run(root: &Path, graph: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_relievo"))
+        .args(["run", graph, "--quiet"])
+        .env_remove("RELIEVO_CACHE")
+        .current_dir(root)
+        .output()
+        .unwrap()
+}
+
+fn assert_ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "stdout: {}\nstderr: {}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&bytes[1..4], b"PNG", "{} is a PNG", path.display());
+    let be = |i: usize| u32::from_be_bytes(bytes[i..i + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+#[test]
+fn layers_graph_writes_every_layer_the_recomposite_and_the_error_map() {
+    let t = tree();
+    assert_ok(&run(t.path(), "graphs/layers.ron"));
+    let out = t.path().join("out/layers");
+    // Five palette colours: five RGBA layers, four opacity maps, all at the painting's size.
+    for i in 0..5 {
+        assert_eq!(png_size(&out.join(format!("layer_{i}.png"))), (194, 256));
+    }
+    for i in 1..5 {
+        assert_eq!(png_size(&out.join(format!("alpha_{i}.png"))), (194, 256));
+    }
+    assert!(!out.join("layer_5.png").exists());
+    for f in ["recomposite.png", "error.png", "lines.png", "flow.png"] {
+        assert_eq!(png_size(&out.join(f)), (194, 256), "{f}");
+    }
+    assert!(out.join("layers.png").exists() && out.join("palette.png").exists());
+    // Nothing is stale: a second run is all cache hits.
+    let again = run(t.path(), "graphs/layers.ron");
+    assert_ok(&again);
+    let err = String::from_utf8_lossy(&again.stderr).to_string()
+        + &String::from_utf8_lossy(&again.stdout);
+    assert!(err.contains("0 computed"), "{err}");
+}
+
+#[test]
+fn ablation_graph_writes_table_4_1() {
+    let t = tree();
+    assert_ok(&run(t.path(), "graphs/ablation_flow_edge.ron"));
+    let out = t.path().join("out/ablation_flow_edge");
+    let csv = std::fs::read_to_string(out.join("table_4_1.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("painting,layers,layer,Eq. 4.3,Eq. 4.9"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').skip(3).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 4, "layers 1..4 of a five-colour palette");
+    // Table 4.1's finding on this painting: Eq. 4.9 embeds the lines on every layer.
+    assert!(rows.iter().all(|r| r[1] < r[0]), "{csv}");
+    let table = std::fs::read_to_string(out.join("table_4_1.txt")).unwrap();
+    assert!(
+        table.contains("Eq. 4.9 is lower than Eq. 4.3 on 4 of 4 layers"),
+        "{table}"
+    );
+    assert!(table.contains("reconstruction RMSE"), "{table}");
+    for dir in ["eq4_3", "eq4_9"] {
+        assert!(out.join(dir).join("layers.png").exists());
+    }
+}
+
+#[test]
+fn preview_graph_runs() {
+    let t = tree();
+    assert_ok(&run(t.path(), "graphs/preview.ron"));
+    assert!(t.path().join("out/preview/small.png").exists());
+}
