@@ -18,6 +18,7 @@
 pub mod coherent;
 pub mod composite;
 pub mod energy;
+pub mod grow;
 pub mod lbfgs;
 pub mod nodes;
 pub mod order;
@@ -27,6 +28,10 @@ pub mod stack;
 pub use coherent::{CoherentRmse, coherent_rmse, line_components};
 pub use composite::{composite_pixel, recomposite};
 pub use energy::{EdgeForm, Energy, Terms, Weights};
+pub use grow::{
+    GrowError, GrowOutput, GrowParams, GrowStep, Insert, SharedRegion, StopReason, grow_palette,
+    shared_regions,
+};
 pub use nodes::register;
 pub use order::search_order;
 pub use solve::{LayersError, SolveInput, SolveOutput, SolveParams, solve};
