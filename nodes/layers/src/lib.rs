@@ -19,6 +19,7 @@ pub mod coherent;
 pub mod composite;
 pub mod energy;
 pub mod grow;
+pub mod inpaint;
 pub mod lbfgs;
 pub mod nodes;
 pub mod order;
@@ -32,6 +33,7 @@ pub use grow::{
     GrowError, GrowOutput, GrowParams, GrowStep, Insert, SharedRegion, StopReason, grow_palette,
     shared_regions,
 };
+pub use inpaint::{InpaintError, InpaintParams, InpaintReport, inpaint};
 pub use nodes::register;
 pub use order::search_order;
 pub use solve::{LayersError, SolveInput, SolveOutput, SolveParams, solve};
