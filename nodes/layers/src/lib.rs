@@ -22,6 +22,7 @@ pub mod grow;
 pub mod inpaint;
 pub mod lbfgs;
 pub mod nodes;
+pub mod nodes_grow;
 pub mod order;
 pub mod solve;
 pub mod stack;
@@ -35,6 +36,7 @@ pub use grow::{
 };
 pub use inpaint::{InpaintError, InpaintParams, InpaintReport, inpaint};
 pub use nodes::register;
+pub use nodes_grow::register_growth;
 pub use order::search_order;
 pub use solve::{LayersError, SolveInput, SolveOutput, SolveParams, solve};
 pub use stack::LayerStack;
