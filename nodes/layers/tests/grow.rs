@@ -118,3 +118,27 @@ fn a_stroke_glazed_over_another_is_shared_but_merged_and_adds_no_colour() {
     assert!(regions.iter().all(|r| !r.isolated), "{regions:?}");
     assert!(out.steps.is_empty(), "{:?}", out.steps);
 }
+
+#[test]
+fn growth_does_not_depend_on_the_thread_count() {
+    let (w, h, img) = painting(&[RED, GREEN, BLUE, YELLOW, PURPLE]);
+    let palette = [WHITE, RED, GREEN, BLUE, YELLOW];
+    let input = SolveInput {
+        width: w,
+        height: h,
+        image: &img,
+        palette: &palette,
+        flow: None,
+        lines: None,
+    };
+    let run = |t| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .unwrap();
+        pool.install(|| grow_palette(&input, &params(), &GrowParams::default()).unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.steps, b.steps);
+    assert_eq!(a.stack, b.stack);
+}
