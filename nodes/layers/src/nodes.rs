@@ -16,9 +16,11 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
-/// Registers `layers.solve`, `layers.save` and `layers.coherent_rmse`.
+/// Registers `layers.solve`, `layers.save`, `layers.coherent_rmse`, `layers.grow_palette` and
+/// `layers.inpaint`.
 pub fn register(r: &mut Registry) {
     r.add::<Solve>().add::<Save>().add::<CoherentRmseNode>();
+    crate::nodes_grow::register_growth(r);
 }
 
 /// Parameters of `layers.solve`. The defaults are thesis Eq. 4.9; Eq. 4.3 is

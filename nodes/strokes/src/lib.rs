@@ -5,6 +5,8 @@
 //! [`overlay`] for the human-readable `overlay.png`.
 
 pub mod folder;
+pub mod mser;
+pub mod mser_coherent;
 pub mod nodes;
 pub mod overlay;
 
@@ -12,4 +14,6 @@ pub use folder::{
     LABELS_FILE, MANIFEST_FILE, MAX_STROKE_ID, OVERLAY_FILE, PAINTING_FILE, StrokesIoError,
     encode_folder, folder_files, load_folder, save_folder, save_folder_fs, stroke_file_name,
 };
+pub use mser::{MserError, MserParams, Polarity, Region, mser};
+pub use mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
 pub use nodes::register;
