@@ -9,6 +9,7 @@ pub mod mser;
 pub mod mser_coherent;
 pub mod nodes;
 pub mod overlay;
+pub mod regions;
 
 pub use folder::{
     LABELS_FILE, MANIFEST_FILE, MAX_STROKE_ID, OVERLAY_FILE, PAINTING_FILE, StrokesIoError,
@@ -17,3 +18,4 @@ pub use folder::{
 pub use mser::{MserError, MserParams, Polarity, Region, mser};
 pub use mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
 pub use nodes::register;
+pub use regions::{NO_LAYER, RegionEntry, Regions};
