@@ -244,8 +244,10 @@ pub(crate) struct Node {
 
 /// The component tree of one flood.
 pub(crate) struct Tree<'a> {
+    /// Width of the flooded image.
+    pub width: usize,
     pub nodes: &'a [Node],
-    /// Pixel list links (row-major indices; [`NONE`] ends a list).
+    /// Pixel list links (row-major indices); a node's list is its `size` first entries.
     pub next: &'a [u32],
 }
 
@@ -352,7 +354,7 @@ impl Flood {
             width,
             height,
             state: vec![0; n],
-            next: vec![NONE; n],
+            next: vec![0; n],
             heap: vec![0; n],
             nodes: Vec::new(),
         }
@@ -438,7 +440,6 @@ impl Flood {
             } else {
                 next[c.tail as usize] = cur as u32;
             }
-            next[cur] = NONE;
             c.tail = cur as u32;
             c.size += 1;
 
@@ -503,6 +504,7 @@ impl Flood {
             close(nodes, &mut c);
         }
         Tree {
+            width: self.width,
             nodes: &self.nodes,
             next: &self.next,
         }
@@ -581,6 +583,7 @@ pub(crate) fn is_local_min(tree: &Tree<'_>, var: &[f32], i: u32) -> bool {
 
 fn select_opencv(tree: &Tree<'_>, p: &MserParams, bright: bool, out: &mut Vec<Region>) {
     let var = variations(tree, p.delta, p.min_area);
+    let mut sorter = PixelSorter::new(tree.next.len());
     for (i, n) in tree.nodes.iter().enumerate() {
         let v = var[i];
         if n.size < p.min_area || n.size > p.max_area || f64::from(v) > p.max_variation {
@@ -590,11 +593,61 @@ fn select_opencv(tree: &Tree<'_>, p: &MserParams, bright: bool, out: &mut Vec<Re
             continue;
         }
         out.push(Region {
-            pixels: tree.pixels(i as u32),
+            pixels: sorter.sorted_pixels(tree, i as u32, tree.width),
             level: if bright { 255 - n.val } else { n.val },
             variation: v,
             bright,
         });
+    }
+}
+
+/// Sorted pixel lists of tree nodes: a scan of the marked bounding box when the region fills
+/// enough of it (linear), a comparison sort otherwise.
+pub(crate) struct PixelSorter {
+    mark: Vec<u32>,
+    stamp: u32,
+}
+
+impl PixelSorter {
+    pub fn new(n: usize) -> Self {
+        PixelSorter {
+            mark: vec![0; n],
+            stamp: 0,
+        }
+    }
+
+    pub fn sorted_pixels(&mut self, tree: &Tree<'_>, i: u32, width: usize) -> Vec<u32> {
+        let size = tree.nodes[i as usize].size as usize;
+        self.stamp += 1;
+        let stamp = self.stamp;
+        let (mut lo, mut hi) = (u32::MAX, 0u32);
+        let (mut x0, mut x1) = (usize::MAX, 0usize);
+        tree.for_each_pixel(i, |px| {
+            self.mark[px as usize] = stamp;
+            lo = lo.min(px);
+            hi = hi.max(px);
+            let x = px as usize % width;
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+        });
+        if size == 0 {
+            return Vec::new();
+        }
+        let (y0, y1) = (lo as usize / width, hi as usize / width);
+        let area = (y1 - y0 + 1) * (x1 - x0 + 1);
+        if area > 8 * size {
+            return tree.pixels(i);
+        }
+        let mut v = Vec::with_capacity(size);
+        for y in y0..=y1 {
+            let row = y * width;
+            for x in x0..=x1 {
+                if self.mark[row + x] == stamp {
+                    v.push((row + x) as u32);
+                }
+            }
+        }
+        v
     }
 }
 
