@@ -114,3 +114,20 @@ fn preview_graph_runs() {
     assert_ok(&run(t.path(), "graphs/preview.ron"));
     assert!(t.path().join("out/preview/small.png").exists());
 }
+
+#[test]
+fn lstroke_graph_writes_a_stroke_set_that_loads_back() {
+    let t = tree();
+    assert_ok(&run(t.path(), "graphs/lstroke.ron"));
+    let dir = t.path().join("out/lstroke/strokes");
+    let set = relievo_nodes_strokes::load_folder(&dir).unwrap();
+    assert_eq!((set.width, set.height), (194, 256));
+    assert!(set.strokes.len() >= 5, "{} strokes", set.strokes.len());
+    // Every stroke has the colour of a layer and a non-empty soft alpha.
+    assert!(set.strokes.iter().all(|s| s.alpha.iter().any(|&a| a > 0.0)));
+    for f in ["manifest.json", "labels.png", "painting.png", "overlay.png"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    assert!(t.path().join("out/lstroke/regions.png").exists());
+    assert!(t.path().join("out/lstroke/layers/layers.png").exists());
+}

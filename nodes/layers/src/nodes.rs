@@ -61,7 +61,7 @@ pub struct SolveNodeParams {
     /// Opacity of every layer at the start of the coarsest level.
     pub initial_alpha: f64,
     /// Layer order: `Given` composites in the palette's order; `Search` tries swaps of two
-    /// layers (background included) scored by preview solves and keeps the order that
+    /// layers above the background (which stays) scored by preview solves and keeps the order that
     /// reconstructs the painting best (see `search_order`).
     pub order: OrderChoice,
     /// Longer side of the preview solves that score the orders in `Search`.

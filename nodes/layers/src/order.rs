@@ -4,15 +4,15 @@
 //! explain a painting differently well (on Starry Night with six colours, the reconstruction
 //! RMSE at 256 px ranges over more than a factor of 1.5 between orders). The thesis lets the
 //! user pick; Tan et al.'s code takes the order as given. [`search_order`] picks it: a local
-//! search over pairwise swaps, each candidate scored by the reconstruction RMSE of a solve at a
+//! search over pairwise swaps of the layers above the background, each candidate scored by the reconstruction RMSE of a solve at a
 //! small preview resolution (the multi-resolution preview of thesis §6.3).
 
 use crate::solve::{LayersError, SolveInput, SolveParams, solve};
 use rayon::prelude::*;
 
-/// Searches the order of `input.palette` (background included) that best reconstructs the
-/// painting at preview resolution: start from the given order, evaluate every swap of two
-/// layers, take the best strict improvement, repeat until none improves (at most `passes`
+/// Searches the order of `input.palette` that best reconstructs the painting at preview
+/// resolution, the background (`palette[0]`) kept in place: start from the given order,
+/// evaluate every swap of two upper layers, take the best strict improvement, repeat until none improves (at most `passes`
 /// rounds). Candidates are solved in parallel; ties go to the first in a fixed enumeration,
 /// so the result does not depend on the thread count. Every term of `params` takes part, the
 /// flow and lines downsampled with the painting.
@@ -46,7 +46,10 @@ pub fn search_order(
     };
     let mut order: Vec<usize> = (0..n).collect();
     let mut best = score(&order)?;
-    let swaps: Vec<(usize, usize)> = (0..n)
+    // The background stays: it is the palette's decision (the colour of the canvas, nearest
+    // the most common colour); letting the search swap it in makes an upper layer of the
+    // canvas colour, a single layer-sized "stroke".
+    let swaps: Vec<(usize, usize)> = (1..n)
         .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
         .collect();
     for _ in 0..passes {

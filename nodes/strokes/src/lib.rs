@@ -4,13 +4,16 @@
 //! read back bit-exactly; see [`folder`] for the exact layout and precision of each file, and
 //! [`overlay`] for the human-readable `overlay.png`.
 
+pub mod collect;
 pub mod folder;
 pub mod mser;
 pub mod mser_coherent;
 pub mod nodes;
+pub mod nodes_lstroke;
 pub mod overlay;
 pub mod regions;
 
+pub use collect::{CollectError, CollectParams, collect};
 pub use folder::{
     LABELS_FILE, MANIFEST_FILE, MAX_STROKE_ID, OVERLAY_FILE, PAINTING_FILE, StrokesIoError,
     encode_folder, folder_files, load_folder, save_folder, save_folder_fs, stroke_file_name,
@@ -18,4 +21,5 @@ pub use folder::{
 pub use mser::{MserError, MserParams, Polarity, Region, mser};
 pub use mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
 pub use nodes::register;
+pub use nodes_lstroke::register_lstroke;
 pub use regions::{NO_LAYER, RegionEntry, Regions};

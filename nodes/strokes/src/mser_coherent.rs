@@ -151,13 +151,18 @@ pub fn mser_coherent(
     check_len("padded opacity", pw * ph, pw, ph)?;
     // Eq. 4.10: lines at the layer's minimum opacity, then 256 levels, inverted for the flood
     // (which thresholds `≤`). The frame is never flooded; its value is irrelevant.
-    let min = opacity.iter().map(|&a| quantise(a)).min().unwrap_or(0);
+    // Levels within Δ of the top are merged into one: a solved layer's stroke interior sits at
+    // α ≈ 1 with sub-level ripples, and a Δ window reaching past the top level would compare the
+    // whole stroke with the few pixels that round to exactly 1 (γ ≈ 1, never stable).
+    let top = 255u8.saturating_sub(p.delta.min(255) as u8);
+    let level = |a: f32| quantise(a).min(top);
+    let min = opacity.iter().map(|&a| level(a)).min().unwrap_or(0);
     let mut lv = vec![255u8; pw * ph];
     let mut line_pad = vec![false; pw * ph];
     for y in 0..height {
         for x in 0..width {
             let i = y * width + x;
-            let q = if lines[i] { min } else { quantise(opacity[i]) };
+            let q = if lines[i] { min } else { level(opacity[i]) };
             let j = (y + 1) * pw + x + 1;
             lv[j] = 255 - q;
             line_pad[j] = lines[i];

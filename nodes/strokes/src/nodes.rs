@@ -10,6 +10,7 @@ use crate::folder;
 /// Registers `strokes.save` and `strokes.load`.
 pub fn register(r: &mut Registry) {
     r.add::<Save>().add::<Load>();
+    crate::nodes_lstroke::register_lstroke(r);
 }
 
 /// Parameters of `strokes.save` and `strokes.load`.
@@ -145,7 +146,16 @@ mod tests {
     fn save_then_load_through_the_nodes() {
         let mut r = Registry::new();
         register(&mut r);
-        assert_eq!(r.names(), ["strokes.load", "strokes.save"]);
+        assert_eq!(
+            r.names(),
+            [
+                "strokes.collect",
+                "strokes.load",
+                "strokes.mser",
+                "strokes.mser_coherent",
+                "strokes.save"
+            ]
+        );
         let tmp = tempfile::tempdir().unwrap();
         let env = Env {
             base: tmp.path().to_owned(),

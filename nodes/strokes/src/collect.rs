@@ -1,0 +1,236 @@
+//! From per-layer regions to the stroke set (thesis §4.2: each MSER region of a layer's opacity
+//! is a brush stroke of that layer's colour).
+
+use crate::regions::{NO_LAYER, Regions};
+use relievo_types::{Image, Stroke, StrokeSet};
+
+/// Why regions could not become strokes.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CollectError {
+    /// Sizes or layer indices that do not fit.
+    #[error("strokes.collect: {0}")]
+    Shape(String),
+}
+
+/// Parameters of [`collect`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CollectParams {
+    /// A region is dropped when more than this fraction of its pixels already belongs to a kept
+    /// stroke of the same layer (MSER regions of one layer are nested: this keeps one region per
+    /// stroke, the most stable first).
+    pub max_overlap: f64,
+    /// Strokes with fewer pixels than this (after overlaps are removed) are dropped.
+    pub min_area: usize,
+}
+
+impl Default for CollectParams {
+    fn default() -> Self {
+        CollectParams {
+            max_overlap: 0.2,
+            min_area: 30,
+        }
+    }
+}
+
+/// Turns regions into strokes.
+///
+/// - Per layer, regions are taken most stable first (lowest Eq. 4.11 γ, ties by size, then by
+///   first pixel) and kept unless more than `max_overlap` of their pixels is already owned by a
+///   kept stroke of that layer; a kept region owns its not-yet-owned pixels.
+/// - The stroke's colour is its layer's palette colour (`palette[layer]`, sRGB 0–255), its soft
+///   alpha the layer's opacity on the pixels it owns (0 elsewhere in its bounding box).
+/// - Strokes are ordered by layer (the compositing order, background first), so later strokes
+///   lie over earlier ones, and numbered from 1 in that order. The hard label of a pixel is
+///   the topmost stroke owning it.
+///
+/// `palette` holds the layer colours (sRGB `[0, 1]`), `alpha(layer, pixel)` the layers'
+/// opacities; `painting` is the input image.
+///
+/// # Errors
+/// [`CollectError`] when the regions' size differs from the painting's or a region names a
+/// layer that does not exist.
+pub fn collect(
+    regions: &Regions,
+    palette: &[[f32; 3]],
+    alpha: impl Fn(usize, usize) -> f32,
+    painting: &Image,
+    p: &CollectParams,
+) -> Result<StrokeSet, CollectError> {
+    let (w, h) = (regions.width as usize, regions.height as usize);
+    if (painting.width(), painting.height()) != (w, h) {
+        return Err(CollectError::Shape(format!(
+            "the regions are {w}x{h} but the painting is {}x{}",
+            painting.width(),
+            painting.height()
+        )));
+    }
+    let n = w * h;
+    let mut by_layer: Vec<Vec<usize>> = vec![Vec::new(); palette.len()];
+    for (i, r) in regions.regions.iter().enumerate() {
+        if r.layer == NO_LAYER || r.layer as usize >= palette.len() {
+            return Err(CollectError::Shape(format!(
+                "region {i} names layer {} but there are {} layers",
+                r.layer,
+                palette.len()
+            )));
+        }
+        if r.pixels.iter().any(|&q| q as usize >= n) {
+            return Err(CollectError::Shape(format!(
+                "region {i} has a pixel outside the image"
+            )));
+        }
+        by_layer[r.layer as usize].push(i);
+    }
+    let mut strokes = Vec::new();
+    let mut labels = vec![0u32; n];
+    let mut owner = vec![u32::MAX; n];
+    for (layer, idx) in by_layer.iter_mut().enumerate() {
+        idx.sort_by(|&a, &b| {
+            let (ra, rb) = (&regions.regions[a], &regions.regions[b]);
+            ra.stability
+                .total_cmp(&rb.stability)
+                .then(rb.pixels.len().cmp(&ra.pixels.len()))
+                .then(ra.pixels.first().cmp(&rb.pixels.first()))
+        });
+        let stamp = layer as u32;
+        for &i in idx.iter() {
+            let r = &regions.regions[i];
+            if r.pixels.is_empty() {
+                continue;
+            }
+            let taken = r
+                .pixels
+                .iter()
+                .filter(|&&q| owner[q as usize] == stamp)
+                .count();
+            if taken as f64 > p.max_overlap * r.pixels.len() as f64 {
+                continue;
+            }
+            let own: Vec<usize> = r
+                .pixels
+                .iter()
+                .map(|&q| q as usize)
+                .filter(|&q| owner[q] != stamp)
+                .collect();
+            if own.len() < p.min_area.max(1) {
+                continue;
+            }
+            let id = strokes.len() as u32 + 1;
+            let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+            for &q in &own {
+                owner[q] = stamp;
+                labels[q] = id;
+                let (x, y) = (q % w, q / w);
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x + 1);
+                y1 = y1.max(y + 1);
+            }
+            let bw = x1 - x0;
+            let mut a = vec![0.0f32; bw * (y1 - y0)];
+            for &q in &own {
+                let (x, y) = (q % w, q / w);
+                a[(y - y0) * bw + (x - x0)] = alpha(layer, q).clamp(0.0, 1.0);
+            }
+            let c = palette[layer].map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+            strokes.push(Stroke {
+                id,
+                layer: layer as u32,
+                color: c,
+                bbox: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
+                alpha: a,
+            });
+        }
+    }
+    let set = StrokeSet {
+        width: w as u32,
+        height: h as u32,
+        strokes,
+        labels,
+        painting: painting.clone(),
+    };
+    set.validate()
+        .map_err(|e| CollectError::Shape(e.to_string()))?;
+    Ok(set)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::regions::RegionEntry;
+
+    fn regions(list: Vec<(u32, Vec<u32>, f32)>) -> Regions {
+        Regions {
+            width: 4,
+            height: 2,
+            regions: list
+                .into_iter()
+                .map(|(layer, pixels, stability)| RegionEntry {
+                    pixels,
+                    layer,
+                    stability,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn nested_regions_of_a_layer_give_one_stroke_the_most_stable() {
+        // Layer 1: a 2-pixel region inside a 4-pixel one; the bigger is more stable.
+        let r = regions(vec![(1, vec![0, 1], 0.3), (1, vec![0, 1, 4, 5], 0.1)]);
+        let pal = [[1.0, 1.0, 1.0], [1.0, 0.0, 0.0]];
+        let set = collect(
+            &r,
+            &pal,
+            |_, _| 0.8,
+            &Image::filled(4, 2, 3, 0.5),
+            &CollectParams {
+                min_area: 1,
+                ..CollectParams::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(set.strokes.len(), 1);
+        assert_eq!(set.strokes[0].bbox, [0, 0, 2, 2]);
+        assert_eq!(set.strokes[0].color, [255, 0, 0]);
+        assert_eq!(set.labels, vec![1, 1, 0, 0, 1, 1, 0, 0]);
+    }
+
+    #[test]
+    fn upper_layers_own_the_labels_and_alpha_is_the_layer_opacity() {
+        let r = regions(vec![(2, vec![1, 2], 0.1), (1, vec![0, 1], 0.1)]);
+        let pal = [[1.0; 3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+        let set = collect(
+            &r,
+            &pal,
+            |l, q| 0.1 * l as f32 + 0.01 * q as f32,
+            &Image::filled(4, 2, 3, 0.5),
+            &CollectParams {
+                min_area: 1,
+                ..CollectParams::default()
+            },
+        )
+        .unwrap();
+        // Strokes in layer order: layer 1 first (id 1), layer 2 over it (id 2).
+        assert_eq!(
+            set.strokes.iter().map(|s| s.layer).collect::<Vec<_>>(),
+            vec![1, 2]
+        );
+        assert_eq!(&set.labels[..3], &[1, 2, 2]);
+        assert!((set.strokes[1].alpha[0] - 0.21).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_region_on_a_missing_layer_is_an_error() {
+        let r = regions(vec![(5, vec![0], 0.1)]);
+        let e = collect(
+            &r,
+            &[[1.0; 3]],
+            |_, _| 1.0,
+            &Image::filled(4, 2, 3, 0.5),
+            &CollectParams::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("layer 5"), "{e}");
+    }
+}
