@@ -151,6 +151,95 @@ fn linear_image(width: usize, height: usize, px: &[[f32; 3]]) -> Image {
     Image::from_vec(width, height, 3, data).expect("sizes agree")
 }
 
+/// The painting, flow and lines of a solve, checked against the parameters: what
+/// `layers.solve` and `layers.grow_palette` both read from their ports.
+pub(crate) struct SolveInputs<'a> {
+    width: usize,
+    height: usize,
+    pixels: Vec<[f32; 3]>,
+    tangents: Option<&'a [[f32; 2]]>,
+    mask: Option<Vec<bool>>,
+}
+
+impl<'a> SolveInputs<'a> {
+    /// Reads the `image`, `flow` and `lines` ports. `prefix` names where the weights live in
+    /// the node's parameters (`""` or `"solve."`), for the error messages.
+    pub(crate) fn gather(
+        io: &'a Io<'_>,
+        params: &SolveNodeParams,
+        prefix: &str,
+    ) -> Result<Self, NodeError> {
+        let img = io.input::<Image>("image")?;
+        let flow = io.optional_input::<FlowField>("flow")?;
+        let lines = io.optional_input::<Image>("lines")?;
+        let (w, h) = (img.width(), img.height());
+        if params.w_flow != 0.0 && flow.is_none() {
+            return Err(NodeError::msg(format!(
+                "{prefix}w_flow = {} but no `flow` input: connect a flow.etf output, or set {prefix}w_flow: 0 (Eq. 4.3)",
+                params.w_flow
+            )));
+        }
+        if params.w_edge != 0.0 && lines.is_none() {
+            return Err(NodeError::msg(format!(
+                "{prefix}w_edge = {} but no `lines` input: connect a flow.coherent_lines output, or set {prefix}w_edge: 0 (Eq. 4.3)",
+                params.w_edge
+            )));
+        }
+        let tangents = match flow {
+            Some(f) if f.size() != (w, h) => {
+                let (fw, fh) = f.size();
+                return Err(NodeError::msg(format!(
+                    "the flow is {fw}x{fh} but the image is {w}x{h}"
+                )));
+            }
+            Some(f) => Some(f.tangents()),
+            None => None,
+        };
+        let mask = match lines {
+            Some(l) if (l.width(), l.height()) != (w, h) => {
+                return Err(NodeError::msg(format!(
+                    "the lines are {}x{} but the image is {w}x{h}",
+                    l.width(),
+                    l.height()
+                )));
+            }
+            Some(l) => Some(relievo_nodes_flow::lines_mask(l)),
+            None => None,
+        };
+        Ok(SolveInputs {
+            width: w,
+            height: h,
+            pixels: srgb_pixels(img)?,
+            tangents,
+            mask,
+        })
+    }
+
+    /// The solver's input with `palette`.
+    pub(crate) fn input<'b>(&'b self, palette: &'b [[f32; 3]]) -> SolveInput<'b> {
+        SolveInput {
+            width: self.width,
+            height: self.height,
+            image: &self.pixels,
+            palette,
+            flow: self.tangents,
+            lines: self.mask.as_deref(),
+        }
+    }
+}
+
+/// The layer order `params.order` asks for: the palette's, or the searched one.
+pub(crate) fn ordered(
+    given: &SolveInput<'_>,
+    params: &SolveNodeParams,
+) -> Result<Vec<usize>, NodeError> {
+    match params.order {
+        OrderChoice::Given => Ok((0..given.palette.len()).collect()),
+        OrderChoice::Search => search_order(given, &params.to_solve_params(), params.order_side, 4)
+            .map_err(|e| NodeError::msg(e.to_string())),
+    }
+}
+
 /// `layers.solve`.
 pub struct Solve;
 impl Node for Solve {
@@ -186,59 +275,11 @@ impl Node for Solve {
             );
     }
     fn run(params: &SolveNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let img = io.input::<Image>("image")?;
         let palette = io.input::<Palette>("palette")?;
-        let flow = io.optional_input::<FlowField>("flow")?;
-        let lines = io.optional_input::<Image>("lines")?;
-        let (w, h) = (img.width(), img.height());
-        if params.w_flow != 0.0 && flow.is_none() {
-            return Err(NodeError::msg(format!(
-                "w_flow = {} but no `flow` input: connect a flow.etf output, or set w_flow: 0 (Eq. 4.3)",
-                params.w_flow
-            )));
-        }
-        if params.w_edge != 0.0 && lines.is_none() {
-            return Err(NodeError::msg(format!(
-                "w_edge = {} but no `lines` input: connect a flow.coherent_lines output, or set w_edge: 0 (Eq. 4.3)",
-                params.w_edge
-            )));
-        }
-        let tangents = match flow {
-            Some(f) if f.size() != (w, h) => {
-                let (fw, fh) = f.size();
-                return Err(NodeError::msg(format!(
-                    "the flow is {fw}x{fh} but the image is {w}x{h}"
-                )));
-            }
-            Some(f) => Some(f.tangents()),
-            None => None,
-        };
-        let mask = match lines {
-            Some(l) if (l.width(), l.height()) != (w, h) => {
-                return Err(NodeError::msg(format!(
-                    "the lines are {}x{} but the image is {w}x{h}",
-                    l.width(),
-                    l.height()
-                )));
-            }
-            Some(l) => Some(relievo_nodes_flow::lines_mask(l)),
-            None => None,
-        };
-        let px = srgb_pixels(img)?;
-        let given = SolveInput {
-            width: w,
-            height: h,
-            image: &px,
-            palette: palette.colors(),
-            flow: tangents,
-            lines: mask.as_deref(),
-        };
+        let inputs = SolveInputs::gather(io, params, "")?;
+        let given = inputs.input(palette.colors());
         let solve_params = params.to_solve_params();
-        let order: Vec<usize> = match params.order {
-            OrderChoice::Given => (0..palette.len()).collect(),
-            OrderChoice::Search => search_order(&given, &solve_params, params.order_side, 4)
-                .map_err(|e| NodeError::msg(e.to_string()))?,
-        };
+        let order = ordered(&given, params)?;
         let colors: Vec<[f32; 3]> = order.iter().map(|&i| palette.colors()[i]).collect();
         let input = SolveInput {
             palette: &colors,

@@ -3,13 +3,11 @@
 
 use crate::grow::{GrowParams, Insert, grow_palette};
 use crate::inpaint::{InpaintParams, inpaint};
-use crate::nodes::{OrderChoice, SolveNodeParams};
-use crate::order::search_order;
+use crate::nodes::{SolveInputs, SolveNodeParams, ordered};
 use crate::solve::SolveInput;
 use crate::stack::LayerStack;
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_flow::FlowField;
-use relievo_nodes_image::srgb::oetf;
 use relievo_nodes_palette::{ColorSet, Hull, Palette};
 use relievo_types::Image;
 use schemars::JsonSchema;
@@ -18,22 +16,6 @@ use serde::{Deserialize, Serialize};
 /// Registers `layers.grow_palette` and `layers.inpaint`.
 pub fn register_growth(r: &mut Registry) {
     r.add::<GrowPalette>().add::<Inpaint>();
-}
-
-/// The painting as sRGB-encoded RGB triples (as `layers.solve` reads it).
-fn srgb_pixels(img: &Image) -> Result<Vec<[f32; 3]>, NodeError> {
-    let c = img.channels();
-    let s = img.as_slice();
-    match c {
-        1 | 2 => Ok(s.chunks_exact(c).map(|p| [oetf(p[0]); 3]).collect()),
-        3 | 4 => Ok(s
-            .chunks_exact(c)
-            .map(|p| [oetf(p[0]), oetf(p[1]), oetf(p[2])])
-            .collect()),
-        _ => Err(NodeError::msg(format!(
-            "images with {c} channels are not supported"
-        ))),
-    }
 }
 
 /// Parameters of `layers.grow_palette`.
@@ -129,58 +111,11 @@ impl Node for GrowPalette {
     fn run(params: &GrowNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let img = io.input::<Image>("image")?;
         let palette = io.input::<Palette>("palette")?;
-        let flow = io.optional_input::<FlowField>("flow")?;
-        let lines = io.optional_input::<Image>("lines")?;
         let sp = &params.solve;
-        let (w, h) = (img.width(), img.height());
-        if sp.w_flow != 0.0 && flow.is_none() {
-            return Err(NodeError::msg(format!(
-                "solve.w_flow = {} but no `flow` input: connect a flow.etf output, or set solve: (w_flow: 0)",
-                sp.w_flow
-            )));
-        }
-        if sp.w_edge != 0.0 && lines.is_none() {
-            return Err(NodeError::msg(format!(
-                "solve.w_edge = {} but no `lines` input: connect a flow.coherent_lines output, or set solve: (w_edge: 0)",
-                sp.w_edge
-            )));
-        }
-        let tangents = match flow {
-            Some(f) if f.size() != (w, h) => {
-                let (fw, fh) = f.size();
-                return Err(NodeError::msg(format!(
-                    "the flow is {fw}x{fh} but the image is {w}x{h}"
-                )));
-            }
-            Some(f) => Some(f.tangents()),
-            None => None,
-        };
-        let mask = match lines {
-            Some(l) if (l.width(), l.height()) != (w, h) => {
-                return Err(NodeError::msg(format!(
-                    "the lines are {}x{} but the image is {w}x{h}",
-                    l.width(),
-                    l.height()
-                )));
-            }
-            Some(l) => Some(relievo_nodes_flow::lines_mask(l)),
-            None => None,
-        };
-        let px = srgb_pixels(img)?;
-        let given = SolveInput {
-            width: w,
-            height: h,
-            image: &px,
-            palette: palette.colors(),
-            flow: tangents,
-            lines: mask.as_deref(),
-        };
+        let inputs = SolveInputs::gather(io, sp, "solve.")?;
+        let given = inputs.input(palette.colors());
         let solve_params = sp.to_solve_params();
-        let order: Vec<usize> = match sp.order {
-            OrderChoice::Given => (0..palette.len()).collect(),
-            OrderChoice::Search => search_order(&given, &solve_params, sp.order_side, 4)
-                .map_err(|e| NodeError::msg(e.to_string()))?,
-        };
+        let order = ordered(&given, sp)?;
         let colors: Vec<[f32; 3]> = order.iter().map(|&i| palette.colors()[i]).collect();
         let input = SolveInput {
             palette: &colors,
@@ -280,6 +215,7 @@ impl Node for Inpaint {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nodes::OrderChoice;
     use relievo_node::{NodeEnv, Progress};
     use relievo_value::AnyValue;
     use std::collections::BTreeMap;
