@@ -4,7 +4,9 @@
 //! without depending on `nodes/strokes`, and the engine never needs to know them.
 
 mod image;
+mod relief;
 mod strokes;
 
 pub use image::{Image, ImageError};
+pub use relief::{Relief, ReliefError};
 pub use strokes::{Stroke, StrokeSet, StrokeSetError};
