@@ -1,0 +1,1 @@
+//! Relief → mesh, exports and preview (thesis ch. 6.2).
