@@ -132,6 +132,29 @@ pub struct Region {
     pub bright: bool,
 }
 
+/// The checks [`MserParams`] and the modified MSER's parameters share: `delta ≤ 255`,
+/// `1 ≤ min_area ≤ max_area`.
+pub(crate) fn check_delta_and_areas(
+    delta: u32,
+    min_area: u32,
+    max_area: u32,
+) -> Result<(), MserError> {
+    let bad = |name, why: String| Err(MserError::Param { name, why });
+    if delta > 255 {
+        return bad("delta", format!("{delta} is above 255"));
+    }
+    if min_area == 0 {
+        return bad("min_area", "must be at least 1".into());
+    }
+    if min_area > max_area {
+        return bad(
+            "min_area",
+            format!("{min_area} exceeds max_area {max_area}"),
+        );
+    }
+    Ok(())
+}
+
 impl MserParams {
     /// Checks the parameters.
     ///
@@ -140,18 +163,7 @@ impl MserParams {
     /// `max_variation` is negative or not finite, or `min_diversity` is outside `[0, 1]`.
     pub fn validate(&self) -> Result<(), MserError> {
         let bad = |name, why: String| Err(MserError::Param { name, why });
-        if self.delta > 255 {
-            return bad("delta", format!("{} is above 255", self.delta));
-        }
-        if self.min_area == 0 {
-            return bad("min_area", "must be at least 1".into());
-        }
-        if self.min_area > self.max_area {
-            return bad(
-                "min_area",
-                format!("{} exceeds max_area {}", self.min_area, self.max_area),
-            );
-        }
+        check_delta_and_areas(self.delta, self.min_area, self.max_area)?;
         if !(self.max_variation.is_finite() && self.max_variation >= 0.0) {
             return bad(
                 "max_variation",

@@ -41,7 +41,7 @@
 //! parent has a larger one (strictly), and its threshold is above the background,
 //! `g / 255 > background` (Fig. 4.10: "no region is selected from the background").
 
-use crate::mser::{Flood, MserError, NONE, Region, Tree, check_len};
+use crate::mser::{Flood, MserError, NONE, Region, Tree, check_delta_and_areas, check_len};
 
 /// The third term of Eq. 4.11 (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,18 +93,7 @@ impl CoherentMserParams {
     /// non-finite `max_variation` or a `background` outside `[0, 1)`.
     pub fn validate(&self) -> Result<(), MserError> {
         let bad = |name, why: String| Err(MserError::Param { name, why });
-        if self.delta > 255 {
-            return bad("delta", format!("{} is above 255", self.delta));
-        }
-        if self.min_area == 0 {
-            return bad("min_area", "must be at least 1".into());
-        }
-        if self.min_area > self.max_area {
-            return bad(
-                "min_area",
-                format!("{} exceeds max_area {}", self.min_area, self.max_area),
-            );
-        }
+        check_delta_and_areas(self.delta, self.min_area, self.max_area)?;
         if !self.max_variation.is_finite() {
             return bad(
                 "max_variation",
