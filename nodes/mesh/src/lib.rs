@@ -11,6 +11,8 @@
 //! `render.preview`) are in [`nodes`].
 
 pub mod mesh;
+pub mod obj;
+pub mod stl;
 
 pub use mesh::{BuildOptions, Mesh, MeshGroup, build_mesh};
 
