@@ -10,6 +10,7 @@
 //! The graph nodes (`mesh.build`, `mesh.save_obj`, `mesh.save_glb`, `mesh.save_stl`,
 //! `render.preview`) are in [`nodes`].
 
+pub mod glb;
 pub mod mesh;
 pub mod obj;
 pub mod stl;
