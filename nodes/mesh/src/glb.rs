@@ -33,7 +33,7 @@ struct Bin {
 impl Bin {
     /// Appends bytes as a new buffer view (4-byte aligned) and returns its index.
     fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.data.len() % 4 != 0 {
+        while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
         let mut v = json!({
@@ -147,7 +147,7 @@ pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
     let png = encode_png(&mesh.atlas, &EncodeOptions::default())
         .map_err(|e| MeshError::Encode(e.to_string()))?;
     let vimg = bin.view(&png, None);
-    while bin.data.len() % 4 != 0 {
+    while !bin.data.len().is_multiple_of(4) {
         bin.data.push(0);
     }
     let doc = json!({
@@ -171,7 +171,7 @@ pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
         "buffers": [{"byteLength": bin.data.len()}],
     });
     let mut js = serde_json::to_vec(&doc).map_err(|e| MeshError::Encode(e.to_string()))?;
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let total = 12 + 8 + js.len() + 8 + bin.data.len();
