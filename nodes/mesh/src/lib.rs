@@ -13,6 +13,7 @@
 pub mod glb;
 pub mod mesh;
 pub mod obj;
+pub mod preview;
 pub mod stl;
 
 pub use mesh::{BuildOptions, Mesh, MeshGroup, build_mesh};
