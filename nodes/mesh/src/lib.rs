@@ -12,6 +12,7 @@
 
 pub mod glb;
 pub mod mesh;
+pub mod nodes;
 pub mod obj;
 pub mod preview;
 pub mod stl;
