@@ -112,6 +112,9 @@ impl Mesh {
     }
 
     /// Vertex positions, uvs and triangles of one group, with indices local to the group.
+    ///
+    /// # Panics
+    /// When `g` is not a group of this (validated) mesh.
     #[must_use]
     pub fn group_parts(&self, g: &MeshGroup) -> GroupParts<'_> {
         let vr = g.vertex_start as usize..(g.vertex_start + g.vertex_count) as usize;

@@ -143,7 +143,13 @@ pub fn render_preview(
     }
     let zmax = z.iter().copied().fold(0.0f32, f32::max);
     let a = opts.angle_deg.to_radians();
-    let wc = (wo as f32 + zmax * a.sin()).ceil() as usize + 2;
+    let wc = ((wo as f32 + zmax * a.sin()).ceil() as usize).saturating_add(2);
+    if wc > 16 * 8192 {
+        return Err(MeshError::Invalid(format!(
+            "relief too high to preview ({zmax} px of height at {} px)",
+            opts.size
+        )));
+    }
     let gap = opts.gap as usize;
     let sheet_w = 3 * wc + 2 * gap;
     let mut out = vec![CANVAS_GREY; sheet_w * ho * 3];
@@ -261,6 +267,11 @@ mod tests {
             assert!(vals[0][0] > CANVAS_GREY);
         }
         assert!(render_preview(&flat, &empty, &PreviewOptions { size: 0, ..opts }).is_err());
+        let tall = Relief {
+            z_mm: vec![1e30; flat.z_mm.len()],
+            ..flat.clone()
+        };
+        assert!(render_preview(&tall, &empty, &opts).is_err());
     }
 
     fn s_at(img: &Image, k: usize) -> f32 {
