@@ -1,5 +1,19 @@
 //! High relief from brush strokes (thesis ch. 6).
 //!
 //! - [`fmm`]: fast marching for `|∇T| = F`, first and second order.
+//! - [`displacement()`]: the per-stroke displacement map of Eq. 6.3, `|∇h| = √(1/α² − 1 + Δ)`.
+//! - [`inflation()`]: round cross-sections, `z = √f` with `−∇²f = 2` per stroke region.
 
+mod displacement;
+mod error;
 pub mod fmm;
+mod inflate;
+mod regions;
+
+pub use displacement::{DisplacementParams, displace_mask, displacement, slope};
+pub use error::ReliefError;
+pub use inflate::{InflateParams, PRESSURE, PoissonSolver, inflate_mask, inflation};
+
+pub mod nodes;
+#[cfg(test)]
+mod tests;
