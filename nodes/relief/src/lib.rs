@@ -4,12 +4,14 @@
 //! - [`displacement()`]: the per-stroke displacement map of Eq. 6.3, `|∇h| = √(1/α² − 1 + Δ)`.
 //! - [`inflation()`]: round cross-sections, `z = √f` with `−∇²f = 2` per stroke region.
 
+mod compose;
 mod displacement;
 mod error;
 pub mod fmm;
 mod inflate;
 mod regions;
 
+pub use compose::{ComposeParams, compose};
 pub use displacement::{DisplacementParams, displace_mask, displacement, slope};
 pub use error::ReliefError;
 pub use inflate::{InflateParams, PRESSURE, PoissonSolver, inflate_mask, inflation};

@@ -1,13 +1,13 @@
 //! The graph nodes of this crate: thin adapters over [`crate::displacement()`] and
 //! [`crate::inflation()`].
 
-use crate::{DisplacementParams, InflateParams, displacement, inflation};
+use crate::{ComposeParams, DisplacementParams, InflateParams, compose, displacement, inflation};
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
-use relievo_types::{Image, StrokeSet};
+use relievo_types::{Image, Relief, StrokeSet};
 
-/// Registers `relief.displacement` and `relief.inflate`.
+/// Registers `relief.displacement`, `relief.inflate` and `relief.compose`.
 pub fn register(r: &mut Registry) {
-    r.add::<Displacement>().add::<Inflate>();
+    r.add::<Displacement>().add::<Inflate>().add::<Compose>();
 }
 
 /// `relief.displacement`.
@@ -52,6 +52,35 @@ impl Node for Inflate {
     }
 }
 
+/// `relief.compose`.
+pub struct Compose;
+impl Node for Compose {
+    const KIND: &'static str = "relief.compose";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Stacks the stroke surfaces into one high relief (mm).\n\
+        Surface = inflation_weight · inflation + displacement_weight · displacement on the \
+        pixels each stroke owns; a stroke drawn over another (later in (layer, paint) order, \
+        over its opacity) sits layer_step_mm above all of it; the surfaces are scaled so the \
+        highest point is depth_mm; the background stays at 0.";
+    type Params = ComposeParams;
+    fn ports(p: &mut Ports) {
+        p.input::<StrokeSet>("strokes", "the strokes")
+            .input::<Image>("inflation", "relief.inflate's map")
+            .input::<Image>("displacement", "relief.displacement's map")
+            .output::<Relief>("relief", "heights in mm and the owning stroke per pixel");
+    }
+    fn run(params: &ComposeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let r = compose(
+            io.input::<StrokeSet>("strokes")?,
+            io.input::<Image>("inflation")?,
+            io.input::<Image>("displacement")?,
+            params,
+        )?;
+        io.set("relief", r);
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -60,7 +89,10 @@ mod tests {
     fn registers_with_defaults() {
         let mut r = Registry::new();
         register(&mut r);
-        assert_eq!(r.names(), ["relief.displacement", "relief.inflate"]);
+        assert_eq!(
+            r.names(),
+            ["relief.compose", "relief.displacement", "relief.inflate"]
+        );
         let d = r.get("relief.displacement").unwrap();
         let delta = d.params.iter().find(|p| p.name == "delta").unwrap();
         assert_eq!(delta.default, "0.2");

@@ -154,3 +154,60 @@ fn results_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(run(1), run(4));
 }
+
+#[test]
+fn compose_stacks_a_later_stroke_over_an_earlier_one() {
+    let set = rects(
+        60,
+        50,
+        &[(1, [4, 4, 56, 46], 1.0), (2, [20, 15, 40, 35], 0.8)],
+    );
+    let inf = inflation(&set, &InflateParams::default()).unwrap();
+    let dis = displacement(&set, &DisplacementParams::default()).unwrap();
+    let p = ComposeParams {
+        depth_mm: 12.0,
+        width_mm: 120.0,
+        ..Default::default()
+    };
+    let r = compose(&set, &inf, &dis, &p).unwrap();
+    assert!((r.max_z() - 12.0).abs() < 1e-3, "{}", r.max_z());
+    assert!((r.mm_per_px - 2.0).abs() < 1e-6);
+    let (mut top1, mut min2) = (0.0f32, f32::MAX);
+    for (i, (&l, &z)) in r.labels.iter().zip(&r.z_mm).enumerate() {
+        match l {
+            0 => assert_eq!(z, 0.0, "background at {i}"),
+            1 => top1 = top1.max(z),
+            _ => min2 = min2.min(z),
+        }
+    }
+    assert!(
+        min2 > top1,
+        "stroke 2 from {min2} mm, stroke 1 up to {top1} mm"
+    );
+    assert!(
+        compose(
+            &set,
+            &inf,
+            &dis,
+            &ComposeParams {
+                depth_mm: 0.0,
+                ..p.clone()
+            }
+        )
+        .is_err()
+    );
+    assert!(
+        compose(
+            &set,
+            &inf,
+            &dis,
+            &ComposeParams {
+                layer_step_mm: 20.0,
+                ..p.clone()
+            }
+        )
+        .is_err()
+    );
+    let small = Image::filled(3, 3, 1, 0.0);
+    assert!(compose(&set, &small, &dis, &p).is_err());
+}
