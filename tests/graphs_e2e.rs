@@ -131,3 +131,40 @@ fn lstroke_graph_writes_a_stroke_set_that_loads_back() {
     assert!(t.path().join("out/lstroke/regions.png").exists());
     assert!(t.path().join("out/lstroke/layers/layers.png").exists());
 }
+
+#[test]
+fn relief_graphs_write_every_export_and_the_preview() {
+    let t = tree();
+    for (graph, out) in [
+        ("graphs/relief.ron", "out/relief_synth"),
+        ("graphs/lstroke_relief.ron", "out/relief"),
+    ] {
+        assert_ok(&run(t.path(), graph));
+        let out = t.path().join(out);
+        for f in [
+            "relief.obj",
+            "relief.mtl",
+            "relief.png",
+            "relief.glb",
+            "relief.stl",
+            "height.png",
+            "height.json",
+            "preview.png",
+        ] {
+            let len = std::fs::metadata(out.join(f)).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 0, "{graph}: {f} missing or empty");
+        }
+        // The OBJ names its texture by a relative path, and the GLB is glTF 2.0 binary.
+        let mtl = std::fs::read_to_string(out.join("relief.mtl")).unwrap();
+        assert!(mtl.contains("map_Kd relief.png"), "{mtl}");
+        let glb = std::fs::read(out.join("relief.glb")).unwrap();
+        assert_eq!(&glb[0..4], b"glTF");
+        // The sidecar gives the scale the heights were written with.
+        let side: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("height.json")).unwrap()).unwrap();
+        assert!(
+            side["mm_per_px"].as_f64().unwrap() > 0.0 && side["z_max_mm"].as_f64().unwrap() > 0.0,
+            "{side}"
+        );
+    }
+}

@@ -16,6 +16,7 @@ pub use displacement::{DisplacementParams, displace_mask, displacement, slope};
 pub use error::ReliefError;
 pub use inflate::{InflateParams, PRESSURE, PoissonSolver, inflate_mask, inflation};
 
+pub mod heightmap;
 pub mod nodes;
 #[cfg(test)]
 mod tests;

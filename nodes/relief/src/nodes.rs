@@ -5,9 +5,61 @@ use crate::{ComposeParams, DisplacementParams, InflateParams, compose, displacem
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_types::{Image, Relief, StrokeSet};
 
-/// Registers `relief.displacement`, `relief.inflate` and `relief.compose`.
+/// Registers `relief.displacement`, `relief.inflate`, `relief.compose` and
+/// `relief.save_heightmap`.
 pub fn register(r: &mut Registry) {
-    r.add::<Displacement>().add::<Inflate>().add::<Compose>();
+    r.add::<Displacement>()
+        .add::<Inflate>()
+        .add::<Compose>()
+        .add::<SaveHeightmap>();
+}
+
+/// Parameters of `relief.save_heightmap`.
+#[derive(
+    Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
+pub struct SaveHeightmapParams {
+    /// Output PNG, relative to the graph file; the sidecar is the same path with `.json`.
+    pub path: String,
+}
+
+/// `relief.save_heightmap`.
+pub struct SaveHeightmap;
+impl Node for SaveHeightmap {
+    const KIND: &'static str = "relief.save_heightmap";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Saves the relief's heights as a 16-bit grey PNG normalised to the full \
+        range (white = high) and a JSON sidecar with mm per pixel and the z range in mm, so that \
+        z = z_min_mm + code / 65535 · (z_max_mm − z_min_mm).";
+    type Params = SaveHeightmapParams;
+    fn ports(p: &mut Ports) {
+        p.input::<relievo_types::Relief>("relief", "the relief to save");
+    }
+    fn run(params: &SaveHeightmapParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        if params.path.is_empty() {
+            return Err(NodeError::msg("relief.save_heightmap needs `path`"));
+        }
+        let relief = io.input::<relievo_types::Relief>("relief")?;
+        let (img, lo, hi) = crate::heightmap::normalised(relief);
+        let opts = relievo_nodes_image::io::EncodeOptions {
+            bit_depth: relievo_nodes_image::io::BitDepth::Sixteen,
+            transfer: relievo_nodes_image::io::Transfer::Linear,
+        };
+        let png = relievo_nodes_image::io::encode_png(&img, &opts)?;
+        let path = io.resolve(&params.path);
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut json =
+            serde_json::to_string_pretty(&crate::heightmap::sidecar(relief, lo, hi, &name))
+                .expect("sidecar serialises");
+        json.push('\n');
+        io.write_file(&path, &png)?;
+        io.write_file(&path.with_extension("json"), json.as_bytes())?;
+        Ok(())
+    }
 }
 
 /// `relief.displacement`.
@@ -91,7 +143,12 @@ mod tests {
         register(&mut r);
         assert_eq!(
             r.names(),
-            ["relief.compose", "relief.displacement", "relief.inflate"]
+            [
+                "relief.compose",
+                "relief.displacement",
+                "relief.inflate",
+                "relief.save_heightmap"
+            ]
         );
         let d = r.get("relief.displacement").unwrap();
         let delta = d.params.iter().find(|p| p.name == "delta").unwrap();
