@@ -95,11 +95,18 @@ fn ablation_graph_writes_table_4_1() {
         .map(|l| l.split(',').skip(3).map(|v| v.parse().unwrap()).collect())
         .collect();
     assert_eq!(rows.len(), 4, "layers 1..4 of a five-colour palette");
-    // Table 4.1's finding on this painting: Eq. 4.9 embeds the lines on every layer.
-    assert!(rows.iter().all(|r| r[1] < r[0]), "{csv}");
+    // Table 4.1's finding (the thesis: 31 of 36 layers): Eq. 4.9 embeds the lines on most
+    // layers, and the table says on how many.
+    let lower = rows.iter().filter(|r| r[1] < r[0]).count();
+    assert!(
+        lower * 2 > rows.len(),
+        "Eq. 4.9 lower on only {lower} layers:\n{csv}"
+    );
     let table = std::fs::read_to_string(out.join("table_4_1.txt")).unwrap();
     assert!(
-        table.contains("Eq. 4.9 is lower than Eq. 4.3 on 4 of 4 layers"),
+        table.contains(&format!(
+            "Eq. 4.9 is lower than Eq. 4.3 on {lower} of 4 layers"
+        )),
         "{table}"
     );
     assert!(table.contains("reconstruction RMSE"), "{table}");

@@ -29,7 +29,7 @@ pub mod stack;
 
 pub use coherent::{CoherentRmse, coherent_rmse, line_components};
 pub use composite::{composite_pixel, recomposite};
-pub use energy::{EdgeForm, Energy, Terms, Weights};
+pub use energy::{EdgeForm, EdgeNorm, Energy, Terms, Weights};
 pub use grow::{
     GrowError, GrowOutput, GrowParams, GrowStep, Insert, SharedRegion, StopReason, grow_palette,
     shared_regions,

@@ -2,7 +2,7 @@
 //! [`crate::coherent_rmse`], plus saving a stack as PNGs.
 
 use crate::coherent::{CoherentRmse, coherent_rmse};
-use crate::energy::{EdgeForm, Weights};
+use crate::energy::{EdgeForm, EdgeNorm, Weights};
 use crate::order::search_order;
 use crate::solve::{SolveInput, SolveParams, solve};
 use crate::stack::LayerStack;
@@ -42,6 +42,9 @@ pub struct SolveNodeParams {
     /// Form of the coherent-line term: `SquaredLaplacian` (‖Lα‖², Eq. 4.8 as printed) or
     /// `Dirichlet` (αᵀLα).
     pub edge_form: EdgeForm,
+    /// Normalisation of the coherent-line term: `LinePixels` (a mean over line pixels, like
+    /// the other terms' means over pixels) or `Sum` (Eq. 4.8 as printed; far stronger).
+    pub edge_norm: EdgeNorm,
     /// The image pyramid is halved until its longer side is at most this (the coarsest level).
     pub coarsest_side: usize,
     /// Energy evaluations allowed per pyramid level (the coarsest level gets four times as many).
@@ -89,6 +92,7 @@ impl Default for SolveNodeParams {
             w_flow: w.flow,
             w_edge: w.edge,
             edge_form: s.edge_form,
+            edge_norm: s.edge_norm,
             coarsest_side: s.coarsest_side,
             max_evals: s.max_evals,
             memory: s.memory,
@@ -117,6 +121,7 @@ impl SolveNodeParams {
                 edge: self.w_edge,
             },
             edge_form: self.edge_form,
+            edge_norm: self.edge_norm,
             coarsest_side: self.coarsest_side,
             max_evals: self.max_evals,
             memory: self.memory,
@@ -465,12 +470,11 @@ impl Node for CoherentRmseNode {
         };
         let a = score(stack)?;
         let b = baseline.map(|b| {
-            if b.len() != stack.len() {
-                return Err(NodeError::msg(format!(
-                    "the baseline has {} layers, the stack {}",
-                    b.len(),
-                    stack.len()
-                )));
+            if b.palette != stack.palette {
+                return Err(NodeError::msg(
+                    "the baseline's palette or layer order differs from the stack's: Table 4.1 compares \
+                     layer by layer, so solve both with the same palette and `order: Given`",
+                ));
             }
             score(b)
         });

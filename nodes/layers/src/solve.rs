@@ -1,7 +1,7 @@
 //! Multi-resolution bounded solve of the layer opacities.
 
 use crate::composite::composite_pixel;
-use crate::energy::{EdgeForm, Energy, Weights};
+use crate::energy::{EdgeForm, EdgeNorm, Energy, Weights};
 use crate::lbfgs;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -31,6 +31,8 @@ pub struct SolveParams {
     pub weights: Weights,
     /// Form of the coherent-line term.
     pub edge_form: EdgeForm,
+    /// Normalisation of the coherent-line term.
+    pub edge_norm: EdgeNorm,
     /// The pyramid is halved until the longer side is at most this (the coarsest level).
     pub coarsest_side: usize,
     /// Function evaluations allowed per pyramid level (the coarsest gets four times as many).
@@ -58,6 +60,7 @@ impl Default for SolveParams {
         SolveParams {
             weights: Weights::default(),
             edge_form: EdgeForm::default(),
+            edge_norm: EdgeNorm::default(),
             coarsest_side: 32,
             max_evals: 40,
             memory: 5,
@@ -310,7 +313,12 @@ pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput
             flow: l.flow.as_deref(),
             lines: l.lines.as_deref(),
         };
-        let e = Energy::new(&level_input, params.weights, params.edge_form);
+        let e = Energy::new(
+            &level_input,
+            params.weights,
+            params.edge_form,
+            params.edge_norm,
+        );
         let budget = if prev.is_none() {
             4 * params.max_evals
         } else {

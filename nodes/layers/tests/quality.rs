@@ -207,6 +207,13 @@ fn eq_4_9_embeds_the_coherent_lines_on_most_layers() {
             "{name}: Eq. 4.3 {:?}\n{name}: Eq. 4.9 {:?} (RMSE {:.3} vs {:.3})",
             r43.per_layer, r49.per_layer, a43.rmse_255, a49.rmse_255
         );
+        // Embedding the lines must not cost the reconstruction much.
+        assert!(
+            a49.rmse_255 <= 1.3 * a43.rmse_255,
+            "{name}: Eq. 4.9 RMSE {:.3} vs Eq. 4.3 {:.3}",
+            a49.rmse_255,
+            a43.rmse_255
+        );
         for (a, b) in r49.per_layer.iter().zip(&r43.per_layer) {
             total += 1;
             lower += usize::from(a < b);
