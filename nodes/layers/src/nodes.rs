@@ -587,3 +587,79 @@ fn table_4_1(
     }
     (csv, table)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use relievo_node::{AnyValue, NodeEnv, Progress};
+    use std::collections::BTreeMap;
+    use std::path::{Path, PathBuf};
+
+    struct Env;
+    impl NodeEnv for Env {
+        fn resolve(&self, path: &str) -> PathBuf {
+            PathBuf::from(path)
+        }
+        fn write_file(&self, _: &Path, _: &[u8]) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn progress(&self, _: &str, _: u64) -> Progress {
+            Progress::hidden()
+        }
+    }
+
+    fn stack(palette: Vec<[f32; 3]>, alphas: Vec<f32>) -> LayerStack {
+        LayerStack {
+            width: 3,
+            height: 1,
+            palette,
+            alphas,
+        }
+    }
+
+    fn table(layers: LayerStack, baseline: LayerStack) -> Result<String, NodeError> {
+        let mut r = Registry::new();
+        register(&mut r);
+        let kind = r.get("layers.coherent_rmse").unwrap();
+        let mut inputs = BTreeMap::new();
+        inputs.insert("layers", AnyValue::new(layers));
+        inputs.insert("baseline", AnyValue::new(baseline));
+        inputs.insert(
+            "lines",
+            AnyValue::new(Image::from_vec(3, 1, 1, vec![1.0, 1.0, 0.0]).unwrap()),
+        );
+        let env = Env;
+        let mut io = Io::new("t", &inputs, &kind.outputs, &env);
+        CoherentRmseNode::run(&CoherentRmseParams::default(), &mut io)?;
+        Ok(io.into_outputs()["table"]
+            .downcast_ref::<String>()
+            .unwrap()
+            .clone())
+    }
+
+    #[test]
+    fn table_4_1_counts_the_layers_where_the_lines_are_more_uniform() {
+        let pal = vec![[1.0; 3], [1.0, 0.0, 0.0]];
+        // One line of two pixels: opacities (0.2, 0.8) in the baseline, (0.5, 0.5) in the stack.
+        let t = table(
+            stack(pal.clone(), vec![0.5, 0.5, 0.0]),
+            stack(pal, vec![0.2, 0.8, 0.0]),
+        )
+        .unwrap();
+        assert!(t.contains("lower than baseline on 1 of 1 layers"), "{t}");
+    }
+
+    #[test]
+    fn table_4_1_refuses_stacks_in_different_orders() {
+        let a = stack(
+            vec![[1.0; 3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+            vec![0.0; 6],
+        );
+        let b = stack(
+            vec![[1.0; 3], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]],
+            vec![0.0; 6],
+        );
+        let e = table(a, b).unwrap_err();
+        assert!(e.message().contains("order: Given"), "{e}");
+    }
+}
