@@ -40,10 +40,12 @@
 //! ```
 
 mod io;
+mod memory;
 mod params;
 mod registry;
 
 pub use io::{Io, NodeEnv, NodeError, Progress, ProgressSink};
+pub use memory::MemoryEnv;
 pub use params::{ParamError, ParamSpec, ParsedParams, did_you_mean, json_to_ron};
 pub use registry::{NodeKind, PortSpec, Ports, Registry};
 pub use relievo_value::{AnyValue, Value, ValueType};

@@ -68,22 +68,8 @@ impl Node for CoherentLines {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use relievo_node::{AnyValue, NodeEnv, Progress};
+    use relievo_node::{AnyValue, MemoryEnv};
     use std::collections::BTreeMap;
-    use std::path::{Path, PathBuf};
-
-    struct Env;
-    impl NodeEnv for Env {
-        fn resolve(&self, path: &str) -> PathBuf {
-            PathBuf::from(path)
-        }
-        fn write_file(&self, _: &Path, _: &[u8]) -> std::io::Result<()> {
-            Ok(())
-        }
-        fn progress(&self, _: &str, _: u64) -> Progress {
-            Progress::hidden()
-        }
-    }
 
     fn square() -> Image {
         let (w, h) = (24, 24);
@@ -121,14 +107,16 @@ mod tests {
         let img = square();
         let mut inputs = BTreeMap::new();
         inputs.insert("image", AnyValue::new(img.clone()));
-        let mut io = Io::new("etf", &inputs, &etf.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("etf", &inputs, &etf.outputs, &env);
         Etf::run(&EtfParams::default(), &mut io).unwrap();
         let out = io.into_outputs();
         let flow = out["flow"].clone();
         assert!(out["preview"].downcast_ref::<Image>().is_some());
 
         inputs.insert("flow", flow);
-        let mut io = Io::new("cl", &inputs, &cl.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("cl", &inputs, &cl.outputs, &env);
         CoherentLines::run(&FdogParams::default(), &mut io).unwrap();
         let out = io.into_outputs();
         let lines = out["lines"].downcast_ref::<Image>().unwrap();
@@ -141,7 +129,8 @@ mod tests {
         // A flow of another size: an error, not a panic.
         let other = edge_tangent_flow(&Image::filled(3, 3, 1, 0.5), &EtfParams::default()).unwrap();
         inputs.insert("flow", AnyValue::new(other));
-        let mut io = Io::new("cl", &inputs, &cl.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("cl", &inputs, &cl.outputs, &env);
         let e = CoherentLines::run(&FdogParams::default(), &mut io).unwrap_err();
         assert!(e.message().contains("3x3"), "{e}");
     }

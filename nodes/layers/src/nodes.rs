@@ -591,22 +591,8 @@ fn table_4_1(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use relievo_node::{AnyValue, NodeEnv, Progress};
+    use relievo_node::{AnyValue, MemoryEnv};
     use std::collections::BTreeMap;
-    use std::path::{Path, PathBuf};
-
-    struct Env;
-    impl NodeEnv for Env {
-        fn resolve(&self, path: &str) -> PathBuf {
-            PathBuf::from(path)
-        }
-        fn write_file(&self, _: &Path, _: &[u8]) -> std::io::Result<()> {
-            Ok(())
-        }
-        fn progress(&self, _: &str, _: u64) -> Progress {
-            Progress::hidden()
-        }
-    }
 
     fn stack(palette: Vec<[f32; 3]>, alphas: Vec<f32>) -> LayerStack {
         LayerStack {
@@ -628,7 +614,7 @@ mod tests {
             "lines",
             AnyValue::new(Image::from_vec(3, 1, 1, vec![1.0, 1.0, 0.0]).unwrap()),
         );
-        let env = Env;
+        let env = MemoryEnv::default();
         let mut io = Io::new("t", &inputs, &kind.outputs, &env);
         CoherentRmseNode::run(&CoherentRmseParams::default(), &mut io)?;
         Ok(io.into_outputs()["table"]

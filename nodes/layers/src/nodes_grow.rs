@@ -216,23 +216,9 @@ impl Node for Inpaint {
 mod tests {
     use super::*;
     use crate::nodes::OrderChoice;
-    use relievo_node::{NodeEnv, Progress};
+    use relievo_node::MemoryEnv;
     use relievo_value::AnyValue;
     use std::collections::BTreeMap;
-    use std::path::{Path, PathBuf};
-
-    struct Env;
-    impl NodeEnv for Env {
-        fn resolve(&self, path: &str) -> PathBuf {
-            PathBuf::from(path)
-        }
-        fn write_file(&self, _: &Path, _: &[u8]) -> std::io::Result<()> {
-            Ok(())
-        }
-        fn progress(&self, _: &str, _: u64) -> Progress {
-            Progress::hidden()
-        }
-    }
 
     fn registry() -> Registry {
         let mut r = Registry::new();
@@ -290,7 +276,8 @@ mod tests {
         let mut inputs = BTreeMap::new();
         inputs.insert("image", AnyValue::new(img));
         inputs.insert("palette", AnyValue::new(pal));
-        let mut io = Io::new("g", &inputs, &kind.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("g", &inputs, &kind.outputs, &env);
         GrowPalette::run(&eq_4_3(), &mut io).unwrap();
         let out = io.into_outputs();
         let stack = out["layers"].downcast_ref::<LayerStack>().unwrap();
@@ -312,13 +299,15 @@ mod tests {
         inputs.insert("image", AnyValue::new(img));
         inputs.insert("palette", AnyValue::new(pal));
         // Eq. 4.9 defaults without flow and lines.
-        let mut io = Io::new("g", &inputs, &kind.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("g", &inputs, &kind.outputs, &env);
         assert!(GrowPalette::run(&GrowNodeParams::default(), &mut io).is_err());
         let bad = GrowNodeParams {
             threshold: 2.0,
             ..eq_4_3()
         };
-        let mut io = Io::new("g", &inputs, &kind.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("g", &inputs, &kind.outputs, &env);
         assert!(GrowPalette::run(&bad, &mut io).is_err());
     }
 
@@ -346,7 +335,8 @@ mod tests {
         }
         let mut inputs = BTreeMap::new();
         inputs.insert("layers", AnyValue::new(damaged.clone()));
-        let mut io = Io::new("i", &inputs, &kind.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("i", &inputs, &kind.outputs, &env);
         Inpaint::run(&InpaintParams::default(), &mut io).unwrap();
         let out = io.into_outputs();
         assert_eq!(out["layers"].downcast_ref::<LayerStack>(), Some(&damaged));
@@ -355,7 +345,8 @@ mod tests {
             "mask",
             AnyValue::new(Image::from_vec(w, h, 1, mask).unwrap()),
         );
-        let mut io = Io::new("i", &inputs, &kind.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("i", &inputs, &kind.outputs, &env);
         Inpaint::run(&InpaintParams::default(), &mut io).unwrap();
         let out = io.into_outputs();
         let filled = out["layers"].downcast_ref::<LayerStack>().unwrap();
@@ -368,7 +359,8 @@ mod tests {
         assert!(err / 36.0 < 0.1, "{err}");
 
         inputs.insert("mask", AnyValue::new(Image::filled(w + 1, h, 1, 1.0)));
-        let mut io = Io::new("i", &inputs, &kind.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("i", &inputs, &kind.outputs, &env);
         assert!(Inpaint::run(&InpaintParams::default(), &mut io).is_err());
     }
 }

@@ -216,27 +216,11 @@ impl Node for Preview {
 mod tests {
     use super::*;
     use crate::mesh::tests::discs;
-    use relievo_node::{AnyValue, NodeEnv, Progress};
+    use relievo_node::{AnyValue, MemoryEnv};
     use std::collections::BTreeMap;
     use std::path::PathBuf;
-    use std::sync::Mutex;
 
     /// Resolves under `out/` and records what is written.
-    #[derive(Default)]
-    struct Env(Mutex<Vec<(PathBuf, usize)>>);
-    impl NodeEnv for Env {
-        fn resolve(&self, path: &str) -> PathBuf {
-            PathBuf::from("out").join(path)
-        }
-        fn write_file(&self, p: &Path, b: &[u8]) -> std::io::Result<()> {
-            self.0.lock().unwrap().push((p.to_owned(), b.len()));
-            Ok(())
-        }
-        fn progress(&self, _: &str, _: u64) -> Progress {
-            Progress::hidden()
-        }
-    }
-
     #[test]
     fn registers_and_runs_all_nodes() {
         let mut r = Registry::new();
@@ -252,7 +236,7 @@ mod tests {
             ]
         );
         let (relief, set) = discs(16);
-        let env = Env::default();
+        let env = MemoryEnv::with_base("out");
         let mut inputs = BTreeMap::new();
         inputs.insert("relief", AnyValue::new(relief));
         inputs.insert("strokes", AnyValue::new(set));
@@ -287,7 +271,7 @@ mod tests {
             ..stl
         };
         assert!(SaveStl::run(&bad, &mut io).is_err());
-        let written: Vec<PathBuf> = env.0.lock().unwrap().iter().map(|w| w.0.clone()).collect();
+        let written: Vec<PathBuf> = env.files().into_iter().map(|w| w.0).collect();
         let names = [
             "out/m/relief.obj",
             "out/m/relief.mtl",

@@ -76,41 +76,9 @@ pub fn swatch(p: &Palette) -> Image {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use relievo_node::{AnyValue, NodeEnv, Progress};
+    use relievo_node::{AnyValue, MemoryEnv};
     use std::collections::BTreeMap;
-    use std::path::{Path, PathBuf};
-
-    struct Env;
-    impl NodeEnv for Env {
-        fn resolve(&self, path: &str) -> PathBuf {
-            PathBuf::from(path)
-        }
-        fn write_file(&self, _: &Path, _: &[u8]) -> std::io::Result<()> {
-            Ok(())
-        }
-        fn progress(&self, _: &str, _: u64) -> Progress {
-            Progress::hidden()
-        }
-    }
-
-    /// Records the files a node writes.
-    #[derive(Default)]
-    struct Recorder(std::sync::Mutex<Vec<(PathBuf, Vec<u8>)>>);
-    impl NodeEnv for Recorder {
-        fn resolve(&self, path: &str) -> PathBuf {
-            PathBuf::from(path)
-        }
-        fn write_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-            self.0
-                .lock()
-                .unwrap()
-                .push((path.to_owned(), bytes.to_vec()));
-            Ok(())
-        }
-        fn progress(&self, _: &str, _: u64) -> Progress {
-            Progress::hidden()
-        }
-    }
+    use std::path::Path;
 
     #[test]
     fn swatch_png_is_written_only_when_asked() {
@@ -120,14 +88,14 @@ mod tests {
         let mut inputs = BTreeMap::new();
         inputs.insert("image", AnyValue::new(corners_image()));
         for (path, files) in [("", 0), ("swatch.png", 1)] {
-            let env = Recorder::default();
+            let env = MemoryEnv::default();
             let params = HullParams {
                 swatch_png: path.into(),
                 ..HullParams::default()
             };
             let mut io = Io::new("p", &inputs, &kind.outputs, &env);
             PaletteHull::run(&params, &mut io).unwrap();
-            let written = env.0.into_inner().unwrap();
+            let written = env.files();
             assert_eq!(written.len(), files);
             if let Some((p, bytes)) = written.first() {
                 assert_eq!(p, Path::new("swatch.png"));
@@ -153,7 +121,8 @@ mod tests {
         let mut inputs = BTreeMap::new();
         inputs.insert("image", AnyValue::new(corners_image()));
         let params = HullParams::default();
-        let mut io = Io::new("p", &inputs, &kind.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("p", &inputs, &kind.outputs, &env);
         PaletteHull::run(&params, &mut io).unwrap();
         let out = io.into_outputs();
         let pal = out["palette"].downcast_ref::<Palette>().unwrap();
@@ -199,7 +168,8 @@ mod tests {
             size: crate::PaletteSize::Fixed(3),
             ..HullParams::default()
         };
-        let mut io = Io::new("p", &inputs, &kind.outputs, &Env);
+        let env = MemoryEnv::default();
+        let mut io = Io::new("p", &inputs, &kind.outputs, &env);
         let e = PaletteHull::run(&params, &mut io).unwrap_err();
         assert!(e.message().contains("at least 4"), "{e}");
     }
