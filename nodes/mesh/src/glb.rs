@@ -280,20 +280,6 @@ mod tests {
         // Deterministic.
         assert_eq!(write_glb(&mesh).unwrap(), glb);
 
-        // The Khronos validator, only where it is installed (never fetched from the network).
-        let dir = tempfile::tempdir().unwrap();
-        let f = dir.path().join("r.glb");
-        std::fs::write(&f, &glb).unwrap();
-        let out = std::process::Command::new("npx")
-            .args(["--no-install", "gltf-validator", "-o"])
-            .arg(&f)
-            .output();
-        match out {
-            Ok(o) if o.status.success() => {
-                let report: Json = serde_json::from_slice(&o.stdout).unwrap();
-                assert_eq!(report["issues"]["numErrors"], 0, "{report}");
-            }
-            _ => eprintln!("gltf-validator not available; structural checks only"),
-        }
+        // The Khronos validator runs in tests/gltf_validator.rs where it is installed.
     }
 }
