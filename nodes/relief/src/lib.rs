@@ -11,7 +11,7 @@ pub mod fmm;
 mod inflate;
 mod regions;
 
-pub use compose::{ComposeParams, compose};
+pub use compose::{ComposeParams, StackInfo, Stacking, compose, compose_with_info};
 pub use displacement::{DisplacementParams, displace_mask, displacement, slope};
 pub use error::ReliefError;
 pub use inflate::{InflateParams, PRESSURE, PoissonSolver, inflate_mask, inflation};

@@ -108,12 +108,15 @@ impl Node for Inflate {
 pub struct Compose;
 impl Node for Compose {
     const KIND: &'static str = "relief.compose";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Stacks the stroke surfaces into one high relief (mm).\n\
         Surface = inflation_weight · inflation + displacement_weight · displacement on the \
-        pixels each stroke owns; a stroke drawn over another (later in (layer, paint) order, \
-        over its opacity) sits layer_step_mm above all of it; the surfaces are scaled so the \
-        highest point is depth_mm; the background stays at 0.";
+        pixels each stroke owns. A stroke drawn over another (later in (layer, paint) order, \
+        over its opacity) sits in front of it: stacking Front (default) lifts each stroke by \
+        step · its overlap depth (the longest chain of strokes under it); Above puts it step \
+        above all of every stroke under it. step = layer_step_mm, lowered so the offsets take \
+        at most stack_fraction · depth_mm; the surfaces are scaled so the highest point is \
+        depth_mm; the background stays at 0.";
     type Params = ComposeParams;
     fn ports(p: &mut Ports) {
         p.input::<StrokeSet>("strokes", "the strokes")
