@@ -1,0 +1,21 @@
+//! DStroke segmentation (thesis §5.3): trapped-ball segmentation of a stroke edge map into hard
+//! stroke regions, and guided-filter soft segmentation (Eq. 5.5) of those regions into strokes.
+//!
+//! - [`trapped_ball`]: edge mask → label map (every pixel in a region), node
+//!   `segment.trapped_ball`.
+//! - [`guided`]: He et al.'s guided filter, grey and colour guides, `O(N)` box filters.
+//! - [`soft_segment`]: painting + hard labels → [`relievo_types::StrokeSet`] with soft alphas,
+//!   node `segment.soft_guided`.
+
+pub mod edt;
+pub mod guided;
+pub mod nodes;
+pub mod soft;
+pub mod trapped_ball;
+
+pub use guided::{ColorGuide, box_sum, guided_filter_color, guided_filter_gray};
+pub use nodes::register;
+pub use soft::{GuideSpace, SoftParams, hard_strokes, soft_segment};
+pub use trapped_ball::{
+    SegmentError, TrappedBallParams, edge_mask, labels_to_regions, regions_to_labels, trapped_ball,
+};

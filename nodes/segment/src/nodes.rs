@@ -1,0 +1,266 @@
+//! The graph nodes of this crate: `segment.trapped_ball` and `segment.soft_guided`, thin
+//! adapters over [`crate::trapped_ball()`] and [`crate::soft_segment`].
+
+use crate::soft::{GuideSpace, SoftParams, soft_segment};
+use crate::trapped_ball::{
+    TrappedBallParams, edge_mask, labels_to_regions, regions_to_labels, trapped_ball,
+};
+use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_nodes_strokes::Regions;
+use relievo_nodes_strokes::overlay::overlay_color;
+use relievo_types::{Image, StrokeSet};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Registers `segment.trapped_ball` and `segment.soft_guided`.
+pub fn register(r: &mut Registry) {
+    r.add::<TrappedBall>().add::<SoftGuided>();
+}
+
+/// Parameters of `segment.trapped_ball`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrappedBallNodeParams {
+    /// A pixel is an edge when its value (channel 0 of a grey image, linear luminance of a
+    /// colour one) is above this.
+    pub threshold: f32,
+    /// Ball radii in pixels, largest first: a ball of radius r does not pass edge gaps
+    /// narrower than about 2r.
+    pub radii: Vec<u32>,
+    /// Smallest region in non-edge pixels: smaller ball components wait for the next radius,
+    /// smaller final regions are merged into the neighbour sharing the longest border.
+    pub min_area: u32,
+    /// After each radius, regions grow through the free pixels by at most this many steps
+    /// (default: unlimited, until they meet edges or each other), so that stroke parts too
+    /// thin for the ball join their stroke instead of becoming regions of their own.
+    pub grow: u32,
+}
+
+impl Default for TrappedBallNodeParams {
+    fn default() -> Self {
+        let p = TrappedBallParams::default();
+        TrappedBallNodeParams {
+            threshold: 0.5,
+            radii: p.radii,
+            min_area: p.min_area as u32,
+            grow: p.grow,
+        }
+    }
+}
+
+/// Region colours, edge pixels darkened.
+fn preview(labels: &[u32], edge: &[bool], w: usize, h: usize) -> Image {
+    let data = labels
+        .iter()
+        .zip(edge)
+        .flat_map(|(&l, &e)| {
+            let c = overlay_color(l);
+            if e { c.map(|v| 0.25 * v) } else { c }
+        })
+        .collect();
+    Image::from_vec(w, h, 3, data).expect("sizes agree")
+}
+
+/// `segment.trapped_ball`.
+pub struct TrappedBall;
+impl Node for TrappedBall {
+    const KIND: &'static str = "segment.trapped_ball";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Hard stroke regions from an edge map by trapped-ball segmentation \
+        (thesis 5.3, Zhang et al. 2009).\n\
+        For each radius, the free pixels are eroded by the ball (exact distance transform), \
+        the trapped components dilated back and kept when large enough; then the rest is \
+        flood-filled, edge pixels go to the region that reaches them first, and small regions \
+        are merged into their longest-border neighbour. Every pixel ends in exactly one \
+        4-connected region; region k of the output is stroke id k + 1.";
+    type Params = TrappedBallNodeParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>(
+            "edges",
+            "edge map (white = edge), e.g. edges.predict or edges.png",
+        )
+        .output::<Regions>(
+            "regions",
+            "the regions, a partition of the image (layer NO_LAYER, stability 0)",
+        )
+        .output::<Image>("preview", "regions in overlay colours, edges darkened");
+    }
+    fn run(params: &TrappedBallNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let edges = io.input::<Image>("edges")?;
+        let (w, h) = (edges.width(), edges.height());
+        let mask = edge_mask(edges, params.threshold);
+        let p = TrappedBallParams {
+            radii: params.radii.clone(),
+            min_area: params.min_area as usize,
+            grow: params.grow,
+        };
+        let labels = trapped_ball(&mask, w, h, &p)?;
+        io.set("preview", preview(&labels, &mask, w, h));
+        io.set("regions", labels_to_regions(&labels, w as u32, h as u32));
+        Ok(())
+    }
+}
+
+/// Colour space of the guide of `segment.soft_guided`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum Guide {
+    /// sRGB-encoded painting values in [0, 1].
+    #[default]
+    Srgb,
+    /// Linear-light painting values.
+    Linear,
+}
+
+/// Parameters of `segment.soft_guided`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SoftGuidedParams {
+    /// Guided filter window radius r (window 2r + 1): the width of the soft transition.
+    pub radius: u32,
+    /// Guided filter regulariser ε on [0, 1] guide values squared: colour variance below it
+    /// is smoothed over, above it the alpha follows the colour edges.
+    pub eps: f32,
+    /// Colour space of the guide.
+    pub guide: Guide,
+    /// Opacities below this become 0.
+    pub floor: f32,
+}
+
+impl Default for SoftGuidedParams {
+    fn default() -> Self {
+        let p = SoftParams::default();
+        SoftGuidedParams {
+            radius: p.radius as u32,
+            eps: p.eps,
+            guide: Guide::Srgb,
+            floor: p.floor,
+        }
+    }
+}
+
+/// `segment.soft_guided`.
+pub struct SoftGuided;
+impl Node for SoftGuided {
+    const KIND: &'static str = "segment.soft_guided";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Soft strokes from hard regions by the guided filter (thesis Eq. \
+        5.5, He et al. 2013).\n\
+        Each region's binary mask is filtered with the painting as colour guide (3x3 \
+        covariance per window) in its box grown by 2·radius; the clamped result is the \
+        stroke's alpha, the region's mean colour its colour. Region k is stroke id k + 1; the \
+        label map is the regions'.";
+    type Params = SoftGuidedParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>("painting", "the painting (linear RGB), guide of the filter")
+            .input::<Regions>("regions", "hard regions, e.g. segment.trapped_ball")
+            .output::<StrokeSet>("strokes", "strokes with soft alpha, hard labels, painting");
+    }
+    fn run(params: &SoftGuidedParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let painting = io.input::<Image>("painting")?;
+        let regions = io.input::<Regions>("regions")?;
+        if (regions.width as usize, regions.height as usize)
+            != (painting.width(), painting.height())
+        {
+            return Err(NodeError::msg(format!(
+                "the regions are {}x{} but the painting is {}x{}",
+                regions.width,
+                regions.height,
+                painting.width(),
+                painting.height()
+            )));
+        }
+        let labels = regions_to_labels(regions)?;
+        let p = SoftParams {
+            radius: params.radius as usize,
+            eps: params.eps,
+            guide: match params.guide {
+                Guide::Srgb => GuideSpace::Srgb,
+                Guide::Linear => GuideSpace::Linear,
+            },
+            floor: params.floor,
+        };
+        io.set("strokes", soft_segment(painting, &labels, &p)?);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use relievo_node::{AnyValue, MemoryEnv};
+    use std::collections::BTreeMap;
+
+    #[test]
+    fn edges_to_regions_to_soft_strokes_through_the_nodes() {
+        let mut r = Registry::new();
+        register(&mut r);
+        assert_eq!(r.names(), ["segment.soft_guided", "segment.trapped_ball"]);
+        let env = MemoryEnv::default();
+
+        // A 24x12 painting: red left, blue right; the edge map marks x = 12.
+        let (w, h) = (24usize, 12usize);
+        let edges = Image::from_vec(
+            w,
+            h,
+            1,
+            (0..w * h)
+                .map(|i| if i % w == 12 { 1.0 } else { 0.0 })
+                .collect(),
+        )
+        .unwrap();
+        let painting = Image::from_vec(
+            w,
+            h,
+            3,
+            (0..w * h)
+                .flat_map(|i| {
+                    if i % w < 12 {
+                        [0.8, 0.1, 0.1]
+                    } else {
+                        [0.1, 0.1, 0.8]
+                    }
+                })
+                .collect(),
+        )
+        .unwrap();
+
+        let kind = r.get("segment.trapped_ball").unwrap();
+        let mut inputs = BTreeMap::new();
+        inputs.insert("edges", AnyValue::new(edges));
+        let mut io = Io::new("tb", &inputs, &kind.outputs, &env);
+        TrappedBall::run(&TrappedBallNodeParams::default(), &mut io).unwrap();
+        let out = io.into_outputs();
+        let regions = out["regions"].downcast_ref::<Regions>().unwrap().clone();
+        assert_eq!(regions.regions.len(), 2);
+        assert_eq!(
+            regions
+                .regions
+                .iter()
+                .map(|r| r.pixels.len())
+                .sum::<usize>(),
+            w * h
+        );
+        assert!(out["preview"].downcast_ref::<Image>().is_some());
+
+        let kind = r.get("segment.soft_guided").unwrap();
+        let mut inputs = BTreeMap::new();
+        inputs.insert("painting", AnyValue::new(painting));
+        inputs.insert("regions", AnyValue::new(regions));
+        let mut io = Io::new("sg", &inputs, &kind.outputs, &env);
+        SoftGuided::run(&SoftGuidedParams::default(), &mut io).unwrap();
+        let out = io.into_outputs();
+        let set = out["strokes"].downcast_ref::<StrokeSet>().unwrap();
+        assert_eq!(set.strokes.len(), 2);
+        assert_eq!(set.strokes[0].id, 1);
+        assert!(set.strokes[0].alpha_at(2, 2) > 0.99);
+        assert!(env.files().is_empty());
+
+        // A painting of another size is an error, not a panic.
+        let mut inputs2 = BTreeMap::new();
+        inputs2.insert("painting", AnyValue::new(Image::filled(5, 5, 3, 0.5)));
+        inputs2.insert("regions", inputs["regions"].clone());
+        let mut io = Io::new("sg", &inputs2, &kind.outputs, &env);
+        let e = SoftGuided::run(&SoftGuidedParams::default(), &mut io).unwrap_err();
+        assert!(e.message().contains("5x5"), "{e}");
+    }
+}

@@ -1,0 +1,525 @@
+//! Trapped-ball segmentation of a stroke edge map (thesis §5.3, after Zhang et al. 2009,
+//! "Vectorizing cartoon animations", IEEE TVCG 15(4)).
+//!
+//! A ball of radius `r` rolled over the free (non-edge) pixels cannot pass a gap in the edges
+//! narrower than about `2r`: the pixels it reaches from one place are one region, even when
+//! the edges around the region are not closed. With `O` the pixels that are not free and
+//! `D_r` the disc `{(dx, dy) : dx² + dy² ≤ r²}`:
+//!
+//! 1. **Erosion** — the ball centres `E = {p free : d(p, O)² > r²}` (the disc around `p` holds
+//!    no pixel of `O`), from one exact distance transform ([`crate::edt`]).
+//! 2. **Trapping** — the 4-connected components of `E`.
+//! 3. **Dilation** — each component back by `D_r`: a free pixel joins the component of its
+//!    nearest ball centre when that centre is within `r` (one feature transform for all
+//!    components, so the cost does not grow with their number). Components of at least
+//!    `min_area` pixels become regions; the others are released for smaller balls.
+//!
+//! The three steps run for each radius of the list (largest first), the labelled pixels
+//! joining `O`. Then the free pixels no ball reached are flood-filled (4-connected), edge
+//! pixels are given to the region that reaches them first by a breadth-first growth
+//! (4-connected) from all regions at once, and regions with fewer than `min_area` non-edge
+//! pixels are merged, smallest first, into the neighbour with which they share the longest
+//! border. Every step is `O(N)` (the merge `O(N log N)`), whatever the number of regions.
+
+use crate::edt::{NO_SITE, distance_transform, feature_transform};
+use relievo_nodes_strokes::{NO_LAYER, RegionEntry, Regions};
+use relievo_types::Image;
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap, VecDeque};
+
+/// Why a segmentation cannot be made.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SegmentError {
+    /// Inputs whose sizes do not fit together, or that are too large.
+    #[error("segment: {0}")]
+    Shape(String),
+    /// A parameter out of range.
+    #[error("segment: invalid parameter: {0}")]
+    Params(String),
+}
+
+/// Parameters of [`trapped_ball`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrappedBallParams {
+    /// Ball radii in pixels, used in this order (largest first is the method; 0 is skipped).
+    /// Default `[2, 1]`: on 256-pixel synthetic paintings (`tests/synthetic.rs`) it scored a
+    /// higher mean IoU than `[5, 3, 2, 1]` and `[3, 2, 1]`, both on the true edge maps and
+    /// on edge maps with 3-pixel gaps.
+    pub radii: Vec<u32>,
+    /// Smallest region, in non-edge pixels: smaller ball components are released for the
+    /// next radius, and smaller final regions are merged into a neighbour.
+    pub min_area: usize,
+    /// After each radius, the regions grow (breadth-first, 4-connected, all at once) through
+    /// the free pixels by at most this many steps (`u32::MAX`: until they meet edges or each
+    /// other), so that parts of a stroke too thin for the ball join their stroke instead of
+    /// becoming regions of their own at a smaller radius.
+    pub grow: u32,
+}
+
+impl Default for TrappedBallParams {
+    fn default() -> Self {
+        TrappedBallParams {
+            radii: vec![2, 1],
+            min_area: 16,
+            grow: u32::MAX,
+        }
+    }
+}
+
+/// The edge mask of an edge-map image: `value > threshold`, where the value is channel 0 of
+/// a grey (or grey + alpha) image and the linear luminance `0.2126 R + 0.7152 G + 0.0722 B`
+/// of a colour one. NaN is not an edge.
+#[must_use]
+pub fn edge_mask(edges: &Image, threshold: f32) -> Vec<bool> {
+    let c = edges.channels();
+    edges
+        .as_slice()
+        .chunks_exact(c)
+        .map(|p| {
+            let v = if c >= 3 {
+                relievo_nodes_image::gray::luminance(p[0], p[1], p[2])
+            } else {
+                p[0]
+            };
+            v > threshold
+        })
+        .collect()
+}
+
+/// Row-major 4-neighbours of pixel `i`.
+fn neighbours4(i: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
+    let (x, y) = (i % w, i / w);
+    [
+        (y > 0).then(|| i - w),
+        (x > 0).then(|| i - 1),
+        (x + 1 < w).then(|| i + 1),
+        (y + 1 < h).then(|| i + w),
+    ]
+    .into_iter()
+    .flatten()
+}
+
+/// 4-connected components of `mask`, numbered from 1 in raster order of their first pixel
+/// (0 off the mask). Returns the map and the number of components.
+fn components(mask: &[bool], w: usize, h: usize) -> (Vec<u32>, u32) {
+    let mut comp = vec![0u32; mask.len()];
+    let mut count = 0u32;
+    let mut stack = Vec::new();
+    for s in 0..mask.len() {
+        if !mask[s] || comp[s] != 0 {
+            continue;
+        }
+        count += 1;
+        comp[s] = count;
+        stack.push(s);
+        while let Some(i) = stack.pop() {
+            for j in neighbours4(i, w, h) {
+                if mask[j] && comp[j] == 0 {
+                    comp[j] = count;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    (comp, count)
+}
+
+/// Segments an edge mask into regions by trapped balls (see the [module
+/// documentation](self)).
+///
+/// Returns the label map, row-major `width · height`: every pixel, edge pixels included,
+/// carries a region id in `1..=n`, numbered in raster order of each region's first pixel.
+/// Regions are 4-connected. An image that is all edge is one region.
+///
+/// # Errors
+/// [`SegmentError::Shape`] when `edge.len() != width · height` or the image has `2³²`
+/// pixels or more.
+pub fn trapped_ball(
+    edge: &[bool],
+    width: usize,
+    height: usize,
+    p: &TrappedBallParams,
+) -> Result<Vec<u32>, SegmentError> {
+    let n = width * height;
+    if edge.len() != n {
+        return Err(SegmentError::Shape(format!(
+            "edge mask has {} pixels, expected {width}x{height}",
+            edge.len()
+        )));
+    }
+    if u32::try_from(n).is_err() {
+        return Err(SegmentError::Shape(format!(
+            "{width}x{height} is too large"
+        )));
+    }
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let (w, h) = (width, height);
+    let min_area = p.min_area.max(1);
+    let mut labels = vec![0u32; n];
+    let mut next = 1u32;
+
+    for &r in &p.radii {
+        if r == 0 {
+            continue;
+        }
+        let r2 = u64::from(r) * u64::from(r);
+        let free: Vec<bool> = (0..n).map(|i| !edge[i] && labels[i] == 0).collect();
+        let obstacle: Vec<bool> = free.iter().map(|&f| !f).collect();
+        // Step 1: ball centres (no obstacle at all: every free pixel is a centre).
+        let d_obst = distance_transform(&obstacle, w, h);
+        let centre: Vec<bool> = (0..n)
+            .map(|i| free[i] && (d_obst[i] == NO_SITE || d_obst[i] > r2))
+            .collect();
+        // Step 2: trapped components.
+        let (comp, count) = components(&centre, w, h);
+        if count == 0 {
+            continue;
+        }
+        // Step 3: dilation back by the ball, through the nearest centre.
+        let (d_c, nearest) = feature_transform(&centre, w, h);
+        let mut grown = vec![0u32; n];
+        let mut area = vec![0usize; count as usize + 1];
+        for i in 0..n {
+            if free[i] && d_c[i] <= r2 {
+                let c = comp[nearest[i] as usize];
+                grown[i] = c;
+                area[c as usize] += 1;
+            }
+        }
+        let mut id_of = vec![0u32; count as usize + 1];
+        for c in 1..=count as usize {
+            if area[c] >= min_area {
+                id_of[c] = next;
+                next += 1;
+            }
+        }
+        for i in 0..n {
+            if grown[i] != 0 {
+                labels[i] = id_of[grown[i] as usize];
+            }
+        }
+        grow(&mut labels, |i| !edge[i], w, h, p.grow);
+    }
+
+    // Free pixels no ball reached: plain flood fill.
+    let rest: Vec<bool> = (0..n).map(|i| !edge[i] && labels[i] == 0).collect();
+    let (comp, count) = components(&rest, w, h);
+    let base = next - 1;
+    for i in 0..n {
+        if comp[i] != 0 {
+            labels[i] = base + comp[i];
+        }
+    }
+    let regions = (base + count) as usize;
+    if regions == 0 {
+        return Ok(vec![1; n]);
+    }
+    let mut area = vec![0usize; regions + 1];
+    for &l in &labels {
+        area[l as usize] += 1;
+    }
+    area[0] = 0;
+
+    grow(&mut labels, |_| true, w, h, u32::MAX);
+    merge_small(&mut labels, &mut area, w, h, min_area);
+    Ok(renumber(&labels))
+}
+
+/// Grows the labelled pixels into the unlabelled pixels `open` allows, breadth-first
+/// (4-connected) from all regions at once, seeded in raster order, by at most `steps` steps:
+/// an unlabelled pixel takes the label of the region that reaches it first.
+fn grow(labels: &mut [u32], open: impl Fn(usize) -> bool, w: usize, h: usize, steps: u32) {
+    if steps == 0 {
+        return;
+    }
+    let mut queue = VecDeque::new();
+    for i in 0..labels.len() {
+        if labels[i] != 0 && neighbours4(i, w, h).any(|j| labels[j] == 0 && open(j)) {
+            queue.push_back((i, 0u32));
+        }
+    }
+    while let Some((i, d)) = queue.pop_front() {
+        if d >= steps {
+            continue;
+        }
+        let l = labels[i];
+        for j in neighbours4(i, w, h) {
+            if labels[j] == 0 && open(j) {
+                labels[j] = l;
+                queue.push_back((j, d + 1));
+            }
+        }
+    }
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    let mut root = x;
+    while parent[root as usize] != root {
+        root = parent[root as usize];
+    }
+    while parent[x as usize] != root {
+        let up = parent[x as usize];
+        parent[x as usize] = root;
+        x = up;
+    }
+    root
+}
+
+/// Merges regions of fewer than `min_area` pixels (by `area`, which counts non-edge pixels),
+/// smallest first (ties: smaller id), into the neighbour sharing the most 4-adjacent pixel
+/// pairs with them (ties: smaller id); repeated while the merged region is still small.
+fn merge_small(labels: &mut [u32], area: &mut [usize], w: usize, h: usize, min_area: usize) {
+    let m = area.len();
+    let mut adj: Vec<HashMap<u32, u64>> = vec![HashMap::new(); m];
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            let a = labels[i];
+            for j in [(x + 1 < w).then(|| i + 1), (y + 1 < h).then(|| i + w)]
+                .into_iter()
+                .flatten()
+            {
+                let b = labels[j];
+                if a != b {
+                    *adj[a as usize].entry(b).or_insert(0) += 1;
+                    *adj[b as usize].entry(a).or_insert(0) += 1;
+                }
+            }
+        }
+    }
+    let mut parent: Vec<u32> = (0..m as u32).collect();
+    let mut heap: BinaryHeap<Reverse<(usize, u32)>> = (1..m)
+        .filter(|&l| area[l] < min_area)
+        .map(|l| Reverse((area[l], l as u32)))
+        .collect();
+    while let Some(Reverse((a, l))) = heap.pop() {
+        if parent[l as usize] != l || area[l as usize] != a || a >= min_area {
+            continue;
+        }
+        let mut border: HashMap<u32, u64> = HashMap::new();
+        for (&nb, &c) in &adj[l as usize] {
+            let r = find(&mut parent, nb);
+            if r != l {
+                *border.entry(r).or_insert(0) += c;
+            }
+        }
+        let Some((&best, _)) = border.iter().max_by(|x, y| x.1.cmp(y.1).then(y.0.cmp(x.0))) else {
+            continue;
+        };
+        parent[l as usize] = best;
+        area[best as usize] += a;
+        let mut mine = std::mem::take(&mut adj[l as usize]);
+        let mut theirs = std::mem::take(&mut adj[best as usize]);
+        if mine.len() > theirs.len() {
+            std::mem::swap(&mut mine, &mut theirs);
+        }
+        for (k, c) in mine {
+            *theirs.entry(k).or_insert(0) += c;
+        }
+        adj[best as usize] = theirs;
+        if area[best as usize] < min_area {
+            heap.push(Reverse((area[best as usize], best)));
+        }
+    }
+    for l in labels.iter_mut() {
+        *l = find(&mut parent, *l);
+    }
+}
+
+/// Renumbers labels `1..=n` in raster order of first appearance.
+fn renumber(labels: &[u32]) -> Vec<u32> {
+    let mut map: HashMap<u32, u32> = HashMap::new();
+    labels
+        .iter()
+        .map(|&l| {
+            let k = map.len() as u32 + 1;
+            *map.entry(l).or_insert(k)
+        })
+        .collect()
+}
+
+/// A label map (`0` = no region, else ids) as [`Regions`], one entry per id `1..=max` in id
+/// order (empty entries for unused ids), pixels sorted, `layer` = [`NO_LAYER`], stability 0.
+///
+/// # Panics
+/// When `labels.len() != width · height`.
+#[must_use]
+pub fn labels_to_regions(labels: &[u32], width: u32, height: u32) -> Regions {
+    assert_eq!(labels.len(), width as usize * height as usize);
+    let max = labels.iter().copied().max().unwrap_or(0) as usize;
+    let mut regions = vec![
+        RegionEntry {
+            pixels: Vec::new(),
+            layer: NO_LAYER,
+            stability: 0.0,
+        };
+        max
+    ];
+    for (i, &l) in labels.iter().enumerate() {
+        if l != 0 {
+            regions[l as usize - 1].pixels.push(i as u32);
+        }
+    }
+    Regions {
+        width,
+        height,
+        regions,
+    }
+}
+
+/// The label map of [`Regions`]: pixel `i` carries `k + 1` for the last region `k` that holds
+/// it, 0 when none does.
+///
+/// # Errors
+/// [`SegmentError::Shape`] when a region has a pixel outside the image or there are `2³²`
+/// regions or more.
+pub fn regions_to_labels(regions: &Regions) -> Result<Vec<u32>, SegmentError> {
+    let n = regions.width as usize * regions.height as usize;
+    if u32::try_from(regions.regions.len()).is_err() {
+        return Err(SegmentError::Shape("too many regions".into()));
+    }
+    let mut labels = vec![0u32; n];
+    for (k, r) in regions.regions.iter().enumerate() {
+        for &q in &r.pixels {
+            let slot = labels.get_mut(q as usize).ok_or_else(|| {
+                SegmentError::Shape(format!("region {k} has pixel {q} outside the image"))
+            })?;
+            *slot = k as u32 + 1;
+        }
+    }
+    Ok(labels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn assert_partition(labels: &[u32]) -> usize {
+        assert!(labels.iter().all(|&l| l != 0), "unassigned pixels");
+        let n = *labels.iter().max().unwrap() as usize;
+        let mut seen = vec![false; n + 1];
+        for &l in labels {
+            seen[l as usize] = true;
+        }
+        assert!(seen[1..].iter().all(|&s| s), "ids are not 1..=n");
+        n
+    }
+
+    #[test]
+    fn a_one_pixel_gap_does_not_join_two_squares() {
+        // 40x20: a vertical edge line at x = 20 with a 1-pixel gap at y = 10.
+        let (w, h) = (41, 20);
+        let mut edge = vec![false; w * h];
+        for y in 0..h {
+            if y != 10 {
+                edge[y * w + 20] = true;
+            }
+        }
+        for radii in [vec![5, 3, 2, 1], vec![2], vec![1]] {
+            let p = TrappedBallParams {
+                radii,
+                ..TrappedBallParams::default()
+            };
+            let labels = trapped_ball(&edge, w, h, &p).unwrap();
+            assert_eq!(assert_partition(&labels), 2, "{p:?}");
+            assert_ne!(labels[10 * w + 5], labels[10 * w + 35]);
+            // The gap pixel itself went to one side; each side is whole.
+            for y in 0..h {
+                assert_eq!(labels[y * w + 3], labels[5]);
+                assert_eq!(labels[y * w + 38], labels[38]);
+            }
+        }
+        // Without balls (plain flood fill) the gap joins them.
+        let flood = TrappedBallParams {
+            radii: vec![],
+            ..TrappedBallParams::default()
+        };
+        let labels = trapped_ball(&edge, w, h, &flood).unwrap();
+        assert_eq!(assert_partition(&labels), 1);
+    }
+
+    #[test]
+    fn every_pixel_is_assigned_even_thick_edges_and_all_edge_images() {
+        let (w, h) = (30, 30);
+        let mut edge = vec![false; w * h];
+        for y in 0..h {
+            for x in 12..18 {
+                edge[y * w + x] = true;
+            }
+        }
+        edge[0] = true; // an isolated edge pixel in a corner
+        let labels = trapped_ball(&edge, w, h, &TrappedBallParams::default()).unwrap();
+        assert_eq!(assert_partition(&labels), 2);
+        assert_eq!(
+            trapped_ball(&[true; 12], 4, 3, &TrappedBallParams::default()).unwrap(),
+            vec![1; 12]
+        );
+        assert_eq!(
+            trapped_ball(&[false; 12], 4, 3, &TrappedBallParams::default()).unwrap(),
+            vec![1; 12]
+        );
+        assert!(trapped_ball(&[false; 3], 2, 2, &TrappedBallParams::default()).is_err());
+    }
+
+    #[test]
+    fn small_specks_are_merged_into_the_longest_border() {
+        // Left half and right half split by a line; a 2x2 speck inside the left half
+        // ringed by edges (with room around the ring for the largest ball).
+        let (w, h) = (80, 40);
+        let mut edge = vec![false; w * h];
+        for y in 0..h {
+            edge[y * w + 40] = true;
+        }
+        for y in 16..22 {
+            for x in 16..22 {
+                if !(18..20).contains(&x) || !(18..20).contains(&y) {
+                    edge[y * w + x] = true;
+                }
+            }
+        }
+        let labels = trapped_ball(&edge, w, h, &TrappedBallParams::default()).unwrap();
+        assert_eq!(assert_partition(&labels), 2);
+        assert_eq!(labels[18 * w + 18], labels[0]);
+    }
+
+    #[test]
+    fn thousands_of_grid_cells_are_each_found_quickly() {
+        // 1-pixel lines every 10 pixels: 60 x 60 = 3600 cells of 9 x 9.
+        let (cells, step) = (60usize, 10usize);
+        let (w, h) = (cells * step + 1, cells * step + 1);
+        let edge: Vec<bool> = (0..w * h)
+            .map(|i| (i % w) % step == 0 || (i / w) % step == 0)
+            .collect();
+        let t = std::time::Instant::now();
+        let labels = trapped_ball(&edge, w, h, &TrappedBallParams::default()).unwrap();
+        let secs = t.elapsed().as_secs_f64();
+        let n = assert_partition(&labels);
+        assert_eq!(n, cells * cells);
+        for cy in 0..cells {
+            for cx in 0..cells {
+                let c = labels[(cy * step + 5) * w + cx * step + 5];
+                for y in 1..step {
+                    for x in 1..step {
+                        assert_eq!(labels[(cy * step + y) * w + cx * step + x], c);
+                    }
+                }
+            }
+        }
+        eprintln!("grid {w}x{h}: {n} regions in {:.1} ms", secs * 1e3);
+        assert!(secs < 5.0, "{secs} s");
+    }
+
+    #[test]
+    fn regions_round_trip_through_labels() {
+        let labels = vec![1, 1, 2, 3, 3, 2];
+        let r = labels_to_regions(&labels, 3, 2);
+        assert_eq!(r.regions.len(), 3);
+        assert_eq!(r.regions[1].pixels, vec![2, 5]);
+        assert_eq!(regions_to_labels(&r).unwrap(), labels);
+        let mut bad = r;
+        bad.regions[0].pixels.push(6);
+        assert!(regions_to_labels(&bad).is_err());
+    }
+}
