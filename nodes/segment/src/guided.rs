@@ -24,16 +24,44 @@ use rayon::prelude::*;
 /// # Panics
 /// When `src` or `dst` does not hold `width · height` values.
 pub fn box_sum(src: &[f32], width: usize, height: usize, r: usize, dst: &mut [f32]) {
+    assert_eq!(
+        src.len(),
+        width * height,
+        "box_sum: src is not width x height"
+    );
+    box_sum_rows(
+        |y, row| row.copy_from_slice(&src[y * width..(y + 1) * width]),
+        width,
+        height,
+        r,
+        dst,
+    );
+}
+
+/// [`box_sum`] of an image given row by row: `row(y, buf)` fills `buf` (`width` values) with
+/// row `y` (each row is asked for twice), so products of planes need no buffer of their own.
+///
+/// # Panics
+/// When `dst` does not hold `width · height` values.
+pub fn box_sum_rows(
+    mut row: impl FnMut(usize, &mut [f32]),
+    width: usize,
+    height: usize,
+    r: usize,
+    dst: &mut [f32],
+) {
     let (w, h) = (width, height);
-    assert_eq!(src.len(), w * h, "box_sum: src is not width x height");
     assert_eq!(dst.len(), w * h, "box_sum: dst is not width x height");
     if w == 0 || h == 0 {
         return;
     }
     // Vertical pass into dst.
     let mut acc = vec![0f64; w];
-    for row in src.chunks_exact(w).take(r.min(h - 1) + 1) {
-        for (a, &v) in acc.iter_mut().zip(row) {
+    let mut ad = vec![0f32; w];
+    let mut sb = vec![0f32; w];
+    for y in 0..=r.min(h - 1) {
+        row(y, &mut ad);
+        for (a, &v) in acc.iter_mut().zip(&ad) {
             *a += f64::from(v);
         }
     }
@@ -42,32 +70,45 @@ pub fn box_sum(src: &[f32], width: usize, height: usize, r: usize, dst: &mut [f3
         for (o, &a) in out.iter_mut().zip(&acc) {
             *o = a as f32;
         }
-        let add = (y + r + 1 < h).then(|| &src[(y + r + 1) * w..(y + r + 2) * w]);
-        let sub = (y >= r).then(|| &src[(y - r) * w..(y - r + 1) * w]);
+        let add = y + r + 1 < h;
+        let sub = y >= r;
+        if add {
+            row(y + r + 1, &mut ad);
+        }
+        if sub {
+            row(y - r, &mut sb);
+        }
         match (add, sub) {
-            (Some(ad), Some(sb)) => {
-                for ((a, &p), &m) in acc.iter_mut().zip(ad).zip(sb) {
+            (true, true) => {
+                for ((a, &p), &m) in acc.iter_mut().zip(&ad).zip(&sb) {
                     *a += f64::from(p) - f64::from(m);
                 }
             }
-            (Some(ad), None) => {
-                for (a, &p) in acc.iter_mut().zip(ad) {
+            (true, false) => {
+                for (a, &p) in acc.iter_mut().zip(&ad) {
                     *a += f64::from(p);
                 }
             }
-            (None, Some(sb)) => {
-                for (a, &m) in acc.iter_mut().zip(sb) {
+            (false, true) => {
+                for (a, &m) in acc.iter_mut().zip(&sb) {
                     *a -= f64::from(m);
                 }
             }
-            (None, None) => {}
+            (false, false) => {}
         }
     }
-    // Horizontal pass, in place, one row at a time.
-    let mut line = vec![0f32; w];
-    for row in dst.chunks_exact_mut(w) {
-        line.copy_from_slice(row);
-        horizontal(&line, r, row);
+    // Horizontal pass, in place, four rows at a time (independent running sums).
+    let mut lines = vec![0f32; 4 * w];
+    for rows in dst.chunks_mut(4 * w) {
+        let k = rows.len() / w;
+        lines[..rows.len()].copy_from_slice(rows);
+        if k == 4 {
+            horizontal4(&lines, w, r, rows);
+        } else {
+            for j in 0..k {
+                horizontal(&lines[j * w..(j + 1) * w], r, &mut rows[j * w..(j + 1) * w]);
+            }
+        }
     }
 }
 
@@ -82,6 +123,55 @@ fn horizontal(line: &[f32], r: usize, out: &mut [f32]) {
         }
         if x >= r {
             s -= f64::from(line[x - r]);
+        }
+    }
+}
+
+/// [`horizontal`] on four rows of width `w` at once (`lines` and `out` hold them in turn).
+fn horizontal4(lines: &[f32], w: usize, r: usize, out: &mut [f32]) {
+    if 2 * r + 2 > w {
+        for j in 0..4 {
+            horizontal(&lines[j * w..(j + 1) * w], r, &mut out[j * w..(j + 1) * w]);
+        }
+        return;
+    }
+    let (l0, rest) = lines.split_at(w);
+    let (l1, rest) = rest.split_at(w);
+    let (l2, l3) = rest.split_at(w);
+    let (o0, rest) = out.split_at_mut(w);
+    let (o1, rest) = rest.split_at_mut(w);
+    let (o2, o3) = rest.split_at_mut(w);
+    let ls = [l0, l1, l2, l3];
+    let mut s = ls.map(|l| l[..=r].iter().map(|&v| f64::from(v)).sum::<f64>());
+    // Head: x < r, only additions (x + r + 1 < w holds since 2r + 2 <= w).
+    for x in 0..r {
+        o0[x] = s[0] as f32;
+        o1[x] = s[1] as f32;
+        o2[x] = s[2] as f32;
+        o3[x] = s[3] as f32;
+        for (sj, l) in s.iter_mut().zip(ls) {
+            *sj += f64::from(l[x + r + 1]);
+        }
+    }
+    // Middle: both ends move.
+    for x in r..w - r - 1 {
+        o0[x] = s[0] as f32;
+        o1[x] = s[1] as f32;
+        o2[x] = s[2] as f32;
+        o3[x] = s[3] as f32;
+        s[0] += f64::from(l0[x + r + 1]) - f64::from(l0[x - r]);
+        s[1] += f64::from(l1[x + r + 1]) - f64::from(l1[x - r]);
+        s[2] += f64::from(l2[x + r + 1]) - f64::from(l2[x - r]);
+        s[3] += f64::from(l3[x + r + 1]) - f64::from(l3[x - r]);
+    }
+    // Tail: only subtractions.
+    for x in w - r - 1..w {
+        o0[x] = s[0] as f32;
+        o1[x] = s[1] as f32;
+        o2[x] = s[2] as f32;
+        o3[x] = s[3] as f32;
+        for (sj, l) in s.iter_mut().zip(ls) {
+            *sj -= f64::from(l[x - r]);
         }
     }
 }
@@ -160,10 +250,9 @@ pub struct ColorGuide {
     radius: usize,
     /// Guide planes R, G, B.
     guide: [Vec<f32>; 3],
-    /// Window means of the guide planes.
-    mean: [Vec<f32>; 3],
-    /// `(Σ_k + εU)⁻¹` per pixel: entries rr, rg, rb, gg, gb, bb.
-    inv: [Vec<f32>; 6],
+    /// Per pixel: the window means of R, G, B, then `(Σ_k + εU)⁻¹` (entries rr, rg, rb, gg,
+    /// gb, bb).
+    stats: Vec<[f32; 9]>,
     cx: Vec<f32>,
     cy: Vec<f32>,
 }
@@ -188,26 +277,32 @@ impl ColorGuide {
         let sums: Vec<Vec<f32>> = (0..9)
             .into_par_iter()
             .map(|k| {
-                let src: Vec<f32> = if k < 3 {
-                    guide[k].clone()
+                let mut dst = vec![0f32; n];
+                if k < 3 {
+                    box_sum(&guide[k], width, height, radius, &mut dst);
                 } else {
                     let (c, d) = PAIRS[k - 3];
-                    guide[c].iter().zip(&guide[d]).map(|(a, b)| a * b).collect()
-                };
-                let mut dst = vec![0f32; n];
-                box_sum(&src, width, height, radius, &mut dst);
+                    let (gc, gd) = (&guide[c], &guide[d]);
+                    let product = |y: usize, buf: &mut [f32]| {
+                        let span = y * width..(y + 1) * width;
+                        for ((o, &a), &b) in buf.iter_mut().zip(&gc[span.clone()]).zip(&gd[span]) {
+                            *o = a * b;
+                        }
+                    };
+                    box_sum_rows(product, width, height, radius, &mut dst);
+                }
                 dst
             })
             .collect();
         let eps = f64::from(eps);
         // Per pixel: means and the inverse of the regularised covariance (adjugate / det).
-        let per_pixel: Vec<[f32; 9]> = (0..n)
+        let stats: Vec<[f32; 9]> = (0..n)
             .into_par_iter()
             .with_min_len(4096)
             .map(|i| {
-                let c = f64::from(cx[i % width] * cy[i / width]);
-                let m = [0, 1, 2].map(|k| f64::from(sums[k][i]) / c);
-                let e = |k: usize| f64::from(sums[3 + k][i]) / c;
+                let c = 1.0 / f64::from(cx[i % width] * cy[i / width]);
+                let m = [0, 1, 2].map(|k| f64::from(sums[k][i]) * c);
+                let e = |k: usize| f64::from(sums[3 + k][i]) * c;
                 let rr = e(0) - m[0] * m[0] + eps;
                 let rg = e(1) - m[0] * m[1];
                 let rb = e(2) - m[0] * m[2];
@@ -220,30 +315,26 @@ impl ColorGuide {
                 let i_gg = rr * bb - rb * rb;
                 let i_gb = rb * rg - rr * gb;
                 let i_bb = rr * gg - rg * rg;
-                let det = rr * i_rr + rg * i_rg + rb * i_rb;
+                let det = 1.0 / (rr * i_rr + rg * i_rg + rb * i_rb);
                 [
                     m[0] as f32,
                     m[1] as f32,
                     m[2] as f32,
-                    (i_rr / det) as f32,
-                    (i_rg / det) as f32,
-                    (i_rb / det) as f32,
-                    (i_gg / det) as f32,
-                    (i_gb / det) as f32,
-                    (i_bb / det) as f32,
+                    (i_rr * det) as f32,
+                    (i_rg * det) as f32,
+                    (i_rb * det) as f32,
+                    (i_gg * det) as f32,
+                    (i_gb * det) as f32,
+                    (i_bb * det) as f32,
                 ]
             })
             .collect();
-        let mean: [Vec<f32>; 3] = std::array::from_fn(|k| per_pixel.iter().map(|v| v[k]).collect());
-        let inv: [Vec<f32>; 6] =
-            std::array::from_fn(|k| per_pixel.iter().map(|v| v[3 + k]).collect());
         ColorGuide {
             width,
             height,
             radius,
             guide,
-            mean,
-            inv,
+            stats,
             cx,
             cy,
         }
@@ -316,24 +407,32 @@ impl ColorGuide {
                 srcs.iter().map(run).collect()
             }
         };
-        // Sums of p and of I_c p.
-        let mut srcs = vec![p.to_vec()];
-        for c in 0..3 {
-            let g = &self.guide[c];
-            let mut v = vec![0f32; n];
-            for by in 0..bh {
-                let row = &g[at(0, by)..at(0, by) + bw];
-                for ((o, &gv), &pv) in v[by * bw..(by + 1) * bw]
-                    .iter_mut()
-                    .zip(row)
-                    .zip(&p[by * bw..(by + 1) * bw])
-                {
-                    *o = gv * pv;
-                }
+        // Sums of p and of I_c p (c = 0, 1, 2), products made row by row.
+        let sum_of = |c: usize| {
+            let mut d = vec![0f32; n];
+            if c == 0 {
+                box_sum(p, bw, bh, r, &mut d);
+            } else {
+                let g = &self.guide[c - 1];
+                let product = |by: usize, buf: &mut [f32]| {
+                    let gi = at(0, by);
+                    for ((o, &gv), &pv) in buf
+                        .iter_mut()
+                        .zip(&g[gi..gi + bw])
+                        .zip(&p[by * bw..(by + 1) * bw])
+                    {
+                        *o = gv * pv;
+                    }
+                };
+                box_sum_rows(product, bw, bh, r, &mut d);
             }
-            srcs.push(v);
-        }
-        let s = boxed(srcs);
+            d
+        };
+        let s: Vec<Vec<f32>> = if parallel {
+            (0..4).into_par_iter().map(sum_of).collect()
+        } else {
+            (0..4).map(sum_of).collect()
+        };
         // a_k (3 planes) and b_k.
         let mut ab: Vec<Vec<f32>> = (0..4).map(|_| vec![0f32; n]).collect();
         {
@@ -349,12 +448,13 @@ impl ColorGuide {
                         continue;
                     }
                     let i = at(bx, by);
-                    let c = count(bx, by);
-                    let mp = f64::from(sp) / c;
-                    let m = [0, 1, 2].map(|q| f64::from(self.mean[q][i]));
-                    let cov = [1, 2, 3].map(|q| f64::from(s[q][k]) / c);
+                    let c = 1.0 / count(bx, by);
+                    let st = &self.stats[i];
+                    let mp = f64::from(sp) * c;
+                    let m = [0, 1, 2].map(|q| f64::from(st[q]));
+                    let cov = [1, 2, 3].map(|q| f64::from(s[q][k]) * c);
                     let cov = [cov[0] - m[0] * mp, cov[1] - m[1] * mp, cov[2] - m[2] * mp];
-                    let v = |q: usize| f64::from(self.inv[q][i]);
+                    let v = |q: usize| f64::from(st[3 + q]);
                     let ar = v(0) * cov[0] + v(1) * cov[1] + v(2) * cov[2];
                     let ag = v(1) * cov[0] + v(3) * cov[1] + v(4) * cov[2];
                     let abb = v(2) * cov[0] + v(4) * cov[1] + v(5) * cov[2];

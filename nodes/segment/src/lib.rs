@@ -13,7 +13,7 @@ pub mod nodes;
 pub mod soft;
 pub mod trapped_ball;
 
-pub use guided::{ColorGuide, box_sum, guided_filter_color, guided_filter_gray};
+pub use guided::{ColorGuide, box_sum, box_sum_rows, guided_filter_color, guided_filter_gray};
 pub use nodes::register;
 pub use soft::{GuideSpace, SoftParams, hard_strokes, soft_segment};
 pub use trapped_ball::{
