@@ -20,6 +20,9 @@ pub enum ReliefError {
     /// The fast marching refused its inputs.
     #[error(transparent)]
     Fmm(#[from] crate::fmm::FmmError),
+    /// A cues file or cue that cannot be used (file, line and which cue).
+    #[error("{0}")]
+    Cues(String),
     /// The sparse solver failed.
     #[error("sparse Cholesky failed: {0}")]
     Solver(String),

@@ -22,13 +22,38 @@ pub const PRESSURE: f64 = 2.0;
 #[serde(default, deny_unknown_fields)]
 pub struct InflateParams {
     /// Heights are `height_scale · √f`; 1 gives round (semicircular) cross-sections in pixels.
+    /// Surfaces from cues are `height_scale · f`.
     pub height_scale: f64,
+    /// With cues ([`crate::inflation_with_cues`]): weight `w_φ` per pixel of the heights
+    /// integrated from the slope cues against the smoothness of the curvature field (> 0; larger
+    /// follows the slope cues more closely, smaller gives a smoother surface of their height).
+    pub slope_weight: f64,
 }
 
 impl Default for InflateParams {
     fn default() -> Self {
-        InflateParams { height_scale: 1.0 }
+        InflateParams {
+            height_scale: 1.0,
+            slope_weight: 0.01,
+        }
     }
+}
+
+/// Checks [`InflateParams`].
+pub(crate) fn check_params(params: &InflateParams) -> Result<(), ReliefError> {
+    if !(params.height_scale.is_finite() && params.height_scale >= 0.0) {
+        return Err(ReliefError::param(
+            "height_scale",
+            format!("must be finite and ≥ 0, got {}", params.height_scale),
+        ));
+    }
+    if !(params.slope_weight.is_finite() && params.slope_weight > 0.0) {
+        return Err(ReliefError::param(
+            "slope_weight",
+            format!("must be finite and > 0, got {}", params.slope_weight),
+        ));
+    }
+    Ok(())
 }
 
 /// A Poisson problem on one mask: the symbolic factorisation of its 5-point Laplacian (fixed by
@@ -160,12 +185,7 @@ pub fn inflate_mask(
     mask: &[bool],
     params: &InflateParams,
 ) -> Result<Vec<f64>, ReliefError> {
-    if !(params.height_scale.is_finite() && params.height_scale >= 0.0) {
-        return Err(ReliefError::param(
-            "height_scale",
-            format!("must be finite and ≥ 0, got {}", params.height_scale),
-        ));
-    }
+    check_params(params)?;
     let solver = PoissonSolver::new(width, height, mask)?;
     let f = solver.solve(&vec![PRESSURE; mask.len()])?;
     Ok(f.into_iter()

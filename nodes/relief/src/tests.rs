@@ -123,10 +123,26 @@ fn inflated_strip_has_a_semicircular_cross_section() {
     let peak = f64::from(v[(n / 2 + 2) * (len + 4) + x]);
     assert!((peak - w / 2.0).abs() < 0.02 * w / 2.0);
     // Scale and background.
-    let z2 = inflation(&set, &InflateParams { height_scale: 2.0 }).unwrap();
+    let z2 = inflation(
+        &set,
+        &InflateParams {
+            height_scale: 2.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert!((z2.as_slice()[(n / 2 + 2) * (len + 4) + x] - 2.0 * peak as f32).abs() < 1e-4);
     assert_eq!(v[0], 0.0);
-    assert!(inflation(&set, &InflateParams { height_scale: -1.0 }).is_err());
+    assert!(
+        inflation(
+            &set,
+            &InflateParams {
+                height_scale: -1.0,
+                ..Default::default()
+            }
+        )
+        .is_err()
+    );
 }
 
 #[test]
