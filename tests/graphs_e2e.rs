@@ -145,6 +145,7 @@ fn relief_graphs_write_every_export_and_the_preview() {
     for (graph, out) in [
         ("graphs/relief.ron", "out/relief_synth"),
         ("graphs/lstroke_relief.ron", "out/relief"),
+        ("graphs/relief_cues_demo.ron", "out/relief_cues"),
     ] {
         assert_ok(&run(t.path(), graph));
         let out = t.path().join(out);
@@ -174,4 +175,7 @@ fn relief_graphs_write_every_export_and_the_preview() {
             "{side}"
         );
     }
+    // The markup cues (graphs/relief_cues.ron) change the relief of the same strokes.
+    let height = |d: &str| std::fs::read(t.path().join(d).join("height.png")).unwrap();
+    assert_ne!(height("out/relief_synth"), height("out/relief_cues"));
 }
