@@ -175,7 +175,7 @@ fn relief_graphs_write_every_export_and_the_preview() {
             "{side}"
         );
     }
-    // The markup cues (graphs/relief_cues.ron) change the relief of the same strokes.
+    // The markup cues (graphs/cues/relief_cues.ron) change the relief of the same strokes.
     let height = |d: &str| std::fs::read(t.path().join(d).join("height.png")).unwrap();
     assert_ne!(height("out/relief_synth"), height("out/relief_cues"));
 }
