@@ -43,6 +43,9 @@ pub enum Command {
     /// Make a synthetic training data set (thesis section 5.1, Algorithm 2): painted scenes
     /// with their true strokes, edge maps and height maps, one folder per sample.
     Synth(crate::synth::SynthArgs),
+    /// Train the DStroke edge net (thesis section 5.2, pix2pix) on a `relievo synth` data set:
+    /// progress bar with the losses, validation on held-out samples, checkpoints, resume.
+    TrainEdges(crate::train_edges::TrainArgs),
     /// Inspect or trim the cache.
     Cache {
         /// What to do with the cache.
@@ -155,6 +158,7 @@ pub fn main_with(cli: Cli, registry: &Registry) -> i32 {
         Command::Nodes { kind } => cmd_nodes(kind.as_deref(), registry),
         Command::Eval(a) => cmd_eval(&a),
         Command::Synth(a) => crate::synth::cmd_synth(&a),
+        Command::TrainEdges(a) => crate::train_edges::cmd_train_edges(&a),
         Command::Cache { command } => cmd_cache(command),
     }
 }

@@ -8,6 +8,7 @@ pub mod cli;
 pub mod eval;
 mod render;
 pub mod synth;
+pub mod train_edges;
 
 pub use relievo_exec as exec;
 pub use relievo_graph as graph;
@@ -30,6 +31,8 @@ pub fn registry() -> Registry {
     relievo_nodes_relief::nodes::register(&mut r);
     relievo_nodes_mesh::nodes::register(&mut r);
     relievo_nodes_synth::register(&mut r);
+    relievo_nodes_segment::register(&mut r);
+    relievo_nodes_edgenet::register(&mut r);
     r
 }
 

@@ -1,0 +1,176 @@
+//! The `edges.predict` node, and the trained CPU weights shipped with it.
+
+use std::sync::OnceLock;
+
+use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_nodes_image::srgb::oetf;
+use relievo_types::Image;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::predict::{EdgeNet, WeightsInfo};
+
+/// The shipped CPU edge net (`relievo train-edges --net cpu`; how it was trained is in
+/// `weights/edges_cpu.json` and `weights/README.md`).
+pub const BUNDLED_WEIGHTS: &[u8] = include_bytes!("../weights/edges_cpu.bpk");
+/// The sidecar of [`BUNDLED_WEIGHTS`].
+pub const BUNDLED_INFO: &str = include_str!("../weights/edges_cpu.json");
+/// blake3 of [`BUNDLED_WEIGHTS`]. The cache key of `edges.predict` with the bundled weights is
+/// its `VERSION`, so a test pins this hash: new weights must come with a new `VERSION`.
+pub const BUNDLED_BLAKE3: &str = "c037fbb3e3936a9dd2e68ff552ada52886c987950e65cdfd4516e11c2df10718";
+
+/// Registers `edges.predict`.
+pub fn register(r: &mut Registry) {
+    r.add::<Predict>();
+}
+
+/// The bundled edge net, loaded once per process.
+///
+/// # Errors
+/// When the bundled files are corrupt (a build problem).
+pub fn bundled() -> Result<&'static EdgeNet, String> {
+    static NET: OnceLock<Result<EdgeNet, String>> = OnceLock::new();
+    NET.get_or_init(|| {
+        let info: WeightsInfo = serde_json::from_str(BUNDLED_INFO).map_err(|e| e.to_string())?;
+        EdgeNet::from_bytes(info.net, BUNDLED_WEIGHTS).map_err(|e| e.to_string())
+    })
+    .as_ref()
+    .map_err(Clone::clone)
+}
+
+/// Loads weights from `path` (a `.bpk` written by `relievo train-edges`) with the `.json`
+/// sidecar beside it.
+///
+/// # Errors
+/// When either file is missing or does not describe a generator.
+pub fn load_weights(path: &std::path::Path) -> Result<EdgeNet, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let side = path.with_extension("json");
+    let text = std::fs::read_to_string(&side).map_err(|e| format!("{}: {e}", side.display()))?;
+    let info: WeightsInfo =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", side.display()))?;
+    EdgeNet::from_bytes(info.net, &bytes).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Parameters of `edges.predict`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct PredictParams {
+    /// Weights file (`edges.bpk` from `relievo train-edges`, with its `edges.json` beside
+    /// it), relative to the graph file. Empty: the CPU weights shipped with relievo.
+    pub weights: String,
+}
+
+/// `edges.predict`.
+pub struct Predict;
+impl Node for Predict {
+    const KIND: &'static str = "edges.predict";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Stroke edges of a painting by the DStroke edge net (thesis §5.2, pix2pix U-Net).\n\
+        The painting (linear RGB) is sRGB-encoded, padded by reflection to the net's multiple \
+        and passed through the generator; `edges` is the edge probability (G(x) + 1) / 2 per \
+        pixel, cropped back to the painting's size. Feed it to `segment.trapped_ball`.";
+    type Params = PredictParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>(
+            "painting",
+            "the painting, linear RGB (alpha, if any, is ignored)",
+        )
+        .output::<Image>("edges", "1 channel: stroke edge probability in [0, 1]")
+        .output::<Image>("preview", "1 channel: white edges on black, for viewing");
+    }
+    fn reads(params: &PredictParams) -> Vec<String> {
+        if params.weights.is_empty() {
+            Vec::new()
+        } else {
+            vec![params.weights.clone()]
+        }
+    }
+    fn run(params: &PredictParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let painting = io.input::<Image>("painting")?;
+        if painting.channels() < 3 {
+            return Err(NodeError::msg(format!(
+                "edges.predict needs an RGB painting, got {} channel(s)",
+                painting.channels()
+            )));
+        }
+        let loaded;
+        let net = if params.weights.is_empty() {
+            bundled().map_err(NodeError::msg)?
+        } else {
+            loaded = load_weights(&io.resolve(&params.weights)).map_err(NodeError::msg)?;
+            &loaded
+        };
+        let (w, h, c) = (painting.width(), painting.height(), painting.channels());
+        let src = painting.as_slice();
+        let mut srgb = Vec::with_capacity(w * h * 3);
+        for px in src.chunks_exact(c) {
+            srgb.extend(px[..3].iter().map(|&v| oetf(v.clamp(0.0, 1.0))));
+        }
+        let edges = net
+            .predict(&srgb, w, h)
+            .map_err(|e| NodeError::msg(e.to_string()))?;
+        let edges = Image::from_vec(w, h, 1, edges).map_err(|e| NodeError::msg(e.to_string()))?;
+        io.set("preview", edges.clone());
+        io.set("edges", edges);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use relievo_node::{AnyValue, MemoryEnv};
+    use std::collections::BTreeMap;
+
+    #[test]
+    fn bundled_weights_are_pinned_to_the_node_version() {
+        let hash = blake3::hash(BUNDLED_WEIGHTS).to_hex().to_string();
+        assert_eq!(
+            hash, BUNDLED_BLAKE3,
+            "weights/edges_cpu.bpk changed: set BUNDLED_BLAKE3 and bump Predict::VERSION"
+        );
+        assert!(bundled().is_ok());
+    }
+
+    #[test]
+    fn node_predicts_a_probability_map_of_the_painting_size() {
+        let mut r = Registry::new();
+        register(&mut r);
+        let entry = r.get("edges.predict").unwrap();
+        let (w, h) = (70, 45);
+        let data = (0..w * h * 3)
+            .map(|i| ((i * 7919) % 255) as f32 / 255.0)
+            .collect();
+        let img = Image::from_vec(w, h, 3, data).unwrap();
+        let mut inputs = BTreeMap::new();
+        inputs.insert("painting", AnyValue::new(img));
+        let env = MemoryEnv::default();
+        let mut io = Io::new("edges", &inputs, &entry.outputs, &env);
+        Predict::run(&PredictParams::default(), &mut io).unwrap();
+        let out = io.into_outputs();
+        let edges = out["edges"].downcast_ref::<Image>().unwrap();
+        assert_eq!((edges.width(), edges.height(), edges.channels()), (w, h, 1));
+        assert!(edges.as_slice().iter().all(|v| (0.0..=1.0).contains(v)));
+    }
+
+    #[test]
+    fn grey_painting_is_an_error_not_a_panic() {
+        let mut r = Registry::new();
+        register(&mut r);
+        let entry = r.get("edges.predict").unwrap();
+        let img = Image::from_vec(8, 8, 1, vec![0.5; 64]).unwrap();
+        let mut inputs = BTreeMap::new();
+        inputs.insert("painting", AnyValue::new(img));
+        let env = MemoryEnv::default();
+        let mut io = Io::new("edges", &inputs, &entry.outputs, &env);
+        let err = Predict::run(&PredictParams::default(), &mut io).unwrap_err();
+        assert!(err.message().contains("RGB"), "{}", err.message());
+    }
+
+    #[test]
+    fn missing_weights_file_names_the_file() {
+        let err = load_weights(std::path::Path::new("/nonexistent/edges.bpk")).unwrap_err();
+        assert!(err.contains("/nonexistent/edges.bpk"), "{err}");
+    }
+}

@@ -1,0 +1,334 @@
+//! `relievo train-edges --data DIR --out DIR`: trains the DStroke edge net (thesis §5.2) on a
+//! `relievo synth` data set, with a progress bar, periodic validation on held-out samples,
+//! checkpoints and resume.
+//!
+//! The output folder is a checkpoint (`generator.bpk`, `discriminator.bpk`, `opt_g.bpk`,
+//! `opt_d.bpk`, `state.json`, replaced atomically, `state.json` last) plus the shipped form
+//! of the result: `edges.bpk` (the inference generator) and `edges.json` (its network sizes
+//! and how it was trained), which `edges.predict` loads with `weights: "DIR/edges.bpk"`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use relievo_nodes_edgenet::{EdgeNet, Pair, TrainConfig, Trainer, WeightsInfo, load_pairs};
+
+/// Which network sizes to train.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum NetSize {
+    /// The CPU default: 6 levels, 16 base filters, batch 4.
+    Cpu,
+    /// The thesis: 8 levels, 64 base filters, batch 1.
+    Thesis,
+}
+
+/// Arguments of `train-edges`.
+#[derive(Args, Debug, Clone)]
+pub struct TrainArgs {
+    /// Training data: a `relievo synth` folder (one sub-folder per sample).
+    #[arg(long, value_name = "DIR")]
+    pub data: PathBuf,
+    /// Held-out validation samples (another `relievo synth` folder, made with another seed).
+    #[arg(long, value_name = "DIR")]
+    pub val: Option<PathBuf>,
+    /// Checkpoint and output folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Network sizes.
+    #[arg(long, value_enum, default_value_t = NetSize::Cpu)]
+    pub net: NetSize,
+    /// Epochs (full passes over the training data) to reach, counting those of a resumed run.
+    #[arg(long, default_value_t = 1)]
+    pub epochs: u64,
+    /// Stop after this many minutes of training (0 = no limit); a checkpoint is written.
+    #[arg(long, default_value_t = 0.0)]
+    pub minutes: f64,
+    /// Paintings per step (default: the configuration's).
+    #[arg(long)]
+    pub batch: Option<usize>,
+    /// Seed of the weights, crops, mirroring, order and dropout.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Validate (and checkpoint) every N steps.
+    #[arg(long, default_value_t = 250)]
+    pub val_every: u64,
+    /// Plain L1 (Eq. 5.2 as printed) instead of the class-balanced L1 (see
+    /// `TrainConfig::balanced_l1`).
+    #[arg(long)]
+    pub plain_l1: bool,
+    /// Continue the run checkpointed in `--out`.
+    #[arg(long)]
+    pub resume: bool,
+    /// Worker threads (0 = one per core).
+    #[arg(long, short = 'j', default_value_t = 0)]
+    pub jobs: usize,
+    /// No progress bar.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+/// Edge quality on held-out samples: pixel precision/recall/F-score of the thresholded edge
+/// probability (> 0.5), a predicted (true) edge pixel counting as correct when a true
+/// (predicted) edge pixel is the same pixel or one of its 4 neighbours.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct EdgeScore {
+    /// Precision.
+    pub precision: f64,
+    /// Recall.
+    pub recall: f64,
+    /// F-score.
+    pub f_score: f64,
+}
+
+fn near(mask: &[bool], w: usize, h: usize, x: usize, y: usize) -> bool {
+    let i = y * w + x;
+    mask[i]
+        || (x > 0 && mask[i - 1])
+        || (x + 1 < w && mask[i + 1])
+        || (y > 0 && mask[i - w])
+        || (y + 1 < h && mask[i + w])
+}
+
+/// The [`EdgeScore`] of `net` on `pairs`.
+///
+/// # Errors
+/// When inference fails.
+pub fn edge_score(net: &EdgeNet, pairs: &[Pair]) -> Result<EdgeScore, String> {
+    let (mut tp_p, mut n_p, mut tp_r, mut n_t) = (0u64, 0u64, 0u64, 0u64);
+    for p in pairs {
+        let (w, h) = (p.width, p.height);
+        let srgb = interleaved(p);
+        let prob = net.predict(&srgb, w, h).map_err(|e| e.to_string())?;
+        let pred: Vec<bool> = prob.iter().map(|&v| v > 0.5).collect();
+        let truth: Vec<bool> = p.edges.iter().map(|&v| v > 0.0).collect();
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if pred[i] {
+                    n_p += 1;
+                    tp_p += u64::from(near(&truth, w, h, x, y));
+                }
+                if truth[i] {
+                    n_t += 1;
+                    tp_r += u64::from(near(&pred, w, h, x, y));
+                }
+            }
+        }
+    }
+    let precision = if n_p == 0 {
+        0.0
+    } else {
+        tp_p as f64 / n_p as f64
+    };
+    let recall = if n_t == 0 {
+        0.0
+    } else {
+        tp_r as f64 / n_t as f64
+    };
+    let f_score = if precision + recall == 0.0 {
+        0.0
+    } else {
+        2.0 * precision * recall / (precision + recall)
+    };
+    Ok(EdgeScore {
+        precision,
+        recall,
+        f_score,
+    })
+}
+
+/// A pair's painting as interleaved sRGB in `[0, 1]` (what [`EdgeNet::predict`] takes).
+#[must_use]
+pub fn interleaved(p: &Pair) -> Vec<f32> {
+    let n = p.width * p.height;
+    let mut out = vec![0.0; 3 * n];
+    for i in 0..n {
+        for c in 0..3 {
+            out[i * 3 + c] = (p.painting[c * n + i] + 1.0) * 0.5;
+        }
+    }
+    out
+}
+
+fn count_samples(dir: &Path) -> std::io::Result<usize> {
+    Ok(std::fs::read_dir(dir)?
+        .filter_map(Result::ok)
+        .filter(|e| e.path().join("painting.png").is_file() && e.path().join("edges.png").is_file())
+        .count())
+}
+
+fn write_weights(
+    t: &Trainer,
+    out: &Path,
+    args: &TrainArgs,
+    last: &serde_json::Value,
+) -> Result<(), String> {
+    t.save_generator(&out.join("edges.bpk"))
+        .map_err(|e| e.to_string())?;
+    let info = WeightsInfo {
+        net: t.state.config.net.clone(),
+        training: serde_json::json!({
+            "command": std::env::args().collect::<Vec<_>>().join(" "),
+            "data": args.data.display().to_string(),
+            "val": args.val.as_ref().map(|v| v.display().to_string()),
+            "config": &t.state.config,
+            "steps": t.state.step,
+            "epochs_done": t.state.epoch,
+            "last_validation": last,
+        }),
+    };
+    let json = serde_json::to_vec_pretty(&info).expect("serialises");
+    std::fs::write(out.join("edges.json"), json).map_err(|e| format!("{}: {e}", out.display()))
+}
+
+/// Runs `train-edges`; returns the process exit code.
+pub fn cmd_train_edges(args: &TrainArgs) -> i32 {
+    match train(args) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
+}
+
+fn train(args: &TrainArgs) -> Result<(), String> {
+    if args.jobs > 0 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(args.jobs)
+            .build_global()
+            .map_err(|e| e.to_string())?;
+    }
+    let started = Instant::now();
+    let pairs = load_pairs(&args.data).map_err(|e| e.to_string())?;
+    let val = match &args.val {
+        Some(v) => load_pairs(v).map_err(|e| e.to_string())?,
+        None => Vec::new(),
+    };
+    eprintln!(
+        "train-edges: {} training and {} validation samples loaded in {:.1} s",
+        pairs.len(),
+        val.len(),
+        started.elapsed().as_secs_f64()
+    );
+    let mut trainer = if args.resume && args.out.join("state.json").is_file() {
+        let t = Trainer::resume(&args.out).map_err(|e| e.to_string())?;
+        eprintln!(
+            "train-edges: resumed at step {} (epoch {})",
+            t.state.step, t.state.epoch
+        );
+        t
+    } else {
+        let mut config = match args.net {
+            NetSize::Cpu => TrainConfig::cpu(args.seed),
+            NetSize::Thesis => TrainConfig::thesis(args.seed),
+        };
+        if let Some(b) = args.batch {
+            config.batch = b;
+        }
+        config.balanced_l1 = !args.plain_l1;
+        Trainer::new(config).map_err(|e| e.to_string())?
+    };
+    let mut pairs = pairs;
+    let batch = trainer.state.config.batch as u64;
+    let bar = if args.quiet {
+        ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden())
+    } else {
+        ProgressBar::new(0)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} steps, epoch {prefix} ({eta}) {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let say = |line: String| {
+        if args.quiet {
+            eprintln!("{line}");
+        } else {
+            bar.println(line);
+        }
+    };
+    let t0 = Instant::now();
+    let mut last = serde_json::Value::Null;
+    let (mut d_avg, mut l1_avg) = (0.0f64, 0.0f64);
+    let mut since = 0u64;
+    loop {
+        if trainer.at_epoch_end(pairs.len()) {
+            if trainer.state.epoch + 1 >= args.epochs {
+                break;
+            }
+            // The data folder may still be growing (`relievo synth` running beside us):
+            // take in the samples completed since.
+            if let Ok(n) = count_samples(&args.data)
+                && n > pairs.len()
+            {
+                pairs = load_pairs(&args.data).map_err(|e| e.to_string())?;
+                say(format!("train-edges: {} training samples now", pairs.len()));
+            }
+        }
+        let total = trainer.state.step
+            + (pairs.len().saturating_sub(trainer.state.cursor) as u64).div_ceil(batch)
+            + (args.epochs.saturating_sub(trainer.state.epoch + 1))
+                * (pairs.len() as u64).div_ceil(batch);
+        bar.set_length(total);
+        bar.set_prefix(format!("{}/{}", trainer.state.epoch + 1, args.epochs));
+        let l = trainer.step(&pairs);
+        d_avg += f64::from(l.d);
+        l1_avg += f64::from(l.g_l1);
+        since += 1;
+        bar.set_position(trainer.state.step);
+        bar.set_message(format!(
+            "D {:.3}  G_gan {:.3}  L1 {:.4}",
+            l.d, l.g_gan, l.g_l1
+        ));
+        let timed_out = args.minutes > 0.0 && t0.elapsed().as_secs_f64() > args.minutes * 60.0;
+        let at_end = timed_out
+            || (trainer.at_epoch_end(pairs.len()) && trainer.state.epoch + 1 >= args.epochs);
+        if trainer.state.step % args.val_every == 0 || at_end {
+            let net =
+                EdgeNet::from_generator(trainer.state.config.net.clone(), trainer.generator());
+            let score = if val.is_empty() {
+                None
+            } else {
+                Some(edge_score(&net, &val)?)
+            };
+            let record = serde_json::json!({
+                "step": trainer.state.step,
+                "epoch": trainer.state.epoch,
+                "samples": pairs.len(),
+                "seconds": t0.elapsed().as_secs_f64(),
+                "mean_d_loss": d_avg / since.max(1) as f64,
+                "mean_l1": l1_avg / since.max(1) as f64,
+                "edges": score,
+            });
+            say(format!("validation: {record}"));
+            trainer.state.history.push(record.clone());
+            last = record;
+            (d_avg, l1_avg, since) = (0.0, 0.0, 0);
+            trainer.save(&args.out).map_err(|e| e.to_string())?;
+            write_weights(&trainer, &args.out, args, &last)?;
+        }
+        if timed_out {
+            say(format!(
+                "train-edges: stopping after {} minutes",
+                args.minutes
+            ));
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    if last.is_null() {
+        trainer.save(&args.out).map_err(|e| e.to_string())?;
+        write_weights(&trainer, &args.out, args, &last)?;
+    }
+    eprintln!(
+        "train-edges: {} steps in {:.1} s; weights -> {}",
+        trainer.state.step,
+        t0.elapsed().as_secs_f64(),
+        args.out.join("edges.bpk").display()
+    );
+    Ok(())
+}
