@@ -140,6 +140,33 @@ fn lstroke_graph_writes_a_stroke_set_that_loads_back() {
 }
 
 #[test]
+fn dstroke_graph_writes_a_stroke_set_that_loads_back_and_reruns_cached() {
+    let t = tree();
+    assert_ok(&run(t.path(), "graphs/dstroke.ron"));
+    let dir = t.path().join("out/dstroke/strokes");
+    let set = relievo_nodes_strokes::load_folder(&dir).unwrap();
+    assert_eq!((set.width, set.height), (194, 256));
+    assert!(set.strokes.len() >= 5, "{} strokes", set.strokes.len());
+    // The hard segmentation leaves no pixel unassigned, and every stroke has soft alpha.
+    assert!(set.labels.iter().all(|&l| l != 0));
+    assert!(set.strokes.iter().all(|s| s.alpha.iter().any(|&a| a > 0.0)));
+    assert_eq!(
+        png_size(&t.path().join("out/dstroke/edges.png")),
+        (194, 256)
+    );
+    assert_eq!(
+        png_size(&t.path().join("out/dstroke/regions.png")),
+        (194, 256)
+    );
+    assert!(dir.join("overlay.png").exists());
+    let again = run(t.path(), "graphs/dstroke.ron");
+    assert_ok(&again);
+    let summary = String::from_utf8_lossy(&again.stdout).to_string()
+        + &String::from_utf8_lossy(&again.stderr);
+    assert!(summary.contains(" 0 computed"), "{summary}");
+}
+
+#[test]
 fn relief_graphs_write_every_export_and_the_preview() {
     let t = tree();
     for (graph, out) in [
