@@ -36,14 +36,13 @@
 //! gives the peak `r` of the default round inflation. Heights are `height_scale · f`, in pixels,
 //! and may be negative where the cues ask for a dent (`relief.compose` clamps surfaces at 0).
 
+use crate::cholesky::Cholesky;
 use crate::error::ReliefError;
 use crate::inflate::{InflateParams, PoissonSolver, check_params, inflate_mask};
 use crate::regions::{Region, merge, regions};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{SymmetricOrdering, factorize_symbolic_cholesky};
+use faer::Par;
 use faer::sparse::linalg::matmul::sparse_sparse_matmul;
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, MatMut, Par, Side};
 use rayon::prelude::*;
 use relievo_types::{Image, StrokeSet};
 use serde::Deserialize;
@@ -319,43 +318,9 @@ fn assign(
 
 /// Solves the SPD system `a x = b` (`a` full or lower triangle) by sparse Cholesky.
 fn solve_spd(a: &SparseColMat<usize, f64>, mut b: Vec<f64>) -> Result<Vec<f64>, ReliefError> {
-    let n = b.len();
-    if n == 0 {
-        return Ok(b);
+    if !b.is_empty() {
+        Cholesky::new(a)?.solve_in_place(&mut b)?;
     }
-    let err = |e: &dyn std::fmt::Debug| ReliefError::Solver(format!("{e:?}"));
-    let symbolic = factorize_symbolic_cholesky(
-        a.symbolic(),
-        Side::Lower,
-        SymmetricOrdering::Amd,
-        Default::default(),
-    )
-    .map_err(|e| err(&e))?;
-    let mut values = vec![0.0; symbolic.len_val()];
-    let mut mem = MemBuffer::try_new(
-        symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-    )
-    .map_err(|e| err(&e))?;
-    symbolic
-        .factorize_numeric_llt(
-            &mut values,
-            a.as_ref(),
-            Side::Lower,
-            Default::default(),
-            Par::Seq,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .map_err(|e| err(&e))?;
-    let llt = faer::sparse::linalg::cholesky::LltRef::<usize, f64>::new(&symbolic, &values);
-    let mut mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
-        .map_err(|e| err(&e))?;
-    llt.solve_in_place_with_conj(
-        Conj::No,
-        MatMut::from_column_major_slice_mut(&mut b, n, 1),
-        Par::Seq,
-        MemStack::new(&mut mem),
-    );
     Ok(b)
 }
 

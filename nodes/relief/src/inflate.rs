@@ -1,13 +1,9 @@
 //! `relief.inflate`: round cross-sections by Poisson inflation (Ink-and-Ray, Monster Mash).
 
+use crate::cholesky::Cholesky;
 use crate::error::ReliefError;
 use crate::regions::{merge, regions};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{
-    SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
-};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, MatMut, Par, Side};
 use rayon::prelude::*;
 use relievo_types::{Image, StrokeSet};
 use schemars::JsonSchema;
@@ -61,8 +57,8 @@ pub(crate) fn check_params(params: &InflateParams) -> Result<(), ReliefError> {
 pub struct PoissonSolver {
     /// Crop pixel index of each unknown.
     pixels: Vec<usize>,
-    symbolic: SymbolicCholesky<usize>,
-    values: Vec<f64>,
+    /// `LLᵀ` of the Laplacian; `None` for an empty mask.
+    llt: Option<Cholesky>,
 }
 
 impl PoissonSolver {
@@ -101,37 +97,14 @@ impl PoissonSolver {
                 trip.push(Triplet::new(index[i + width], k, -1.0));
             }
         }
-        let solver_err = |e: &dyn std::fmt::Debug| ReliefError::Solver(format!("{e:?}"));
-        let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
-            .map_err(|e| solver_err(&e))?;
-        let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            Default::default(),
-        )
-        .map_err(|e| solver_err(&e))?;
-        let mut values = vec![0.0; symbolic.len_val()];
-        let mut mem = MemBuffer::try_new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-        )
-        .map_err(|e| solver_err(&e))?;
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                a.as_ref(),
-                Side::Lower,
-                Default::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .map_err(|e| solver_err(&e))?;
-        Ok(PoissonSolver {
-            pixels,
-            symbolic,
-            values,
-        })
+        let llt = if n == 0 {
+            None
+        } else {
+            let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
+                .map_err(|e| ReliefError::Solver(format!("{e:?}")))?;
+            Some(Cholesky::new(&a)?)
+        };
+        Ok(PoissonSolver { pixels, llt })
     }
 
     /// Solves `−∇²f = rhs` (rhs per crop pixel; read at mask pixels) with `f = 0` outside the
@@ -140,26 +113,13 @@ impl PoissonSolver {
     /// # Errors
     /// [`ReliefError::Solver`] when faer cannot allocate its workspace.
     pub fn solve(&self, rhs: &[f64]) -> Result<Vec<f64>, ReliefError> {
-        let n = self.pixels.len();
         let mut b: Vec<f64> = self
             .pixels
             .iter()
             .map(|&i| rhs.get(i).copied().unwrap_or(0.0))
             .collect();
-        if n > 0 {
-            let llt = faer::sparse::linalg::cholesky::LltRef::<usize, f64>::new(
-                &self.symbolic,
-                &self.values,
-            );
-            let mut mem =
-                MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
-                    .map_err(|e| ReliefError::Solver(format!("{e:?}")))?;
-            llt.solve_in_place_with_conj(
-                Conj::No,
-                MatMut::from_column_major_slice_mut(&mut b, n, 1),
-                Par::Seq,
-                MemStack::new(&mut mem),
-            );
+        if let Some(llt) = &self.llt {
+            llt.solve_in_place(&mut b)?;
         }
         let mut f = vec![0.0; rhs.len()];
         for (&i, v) in self.pixels.iter().zip(b) {

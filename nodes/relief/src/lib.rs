@@ -7,6 +7,7 @@
 //!   al. 2017; see [`cues`]).
 //! - [`compose()`]: the stroke surfaces stacked into one relief in mm.
 
+mod cholesky;
 mod compose;
 pub mod cues;
 mod displacement;
