@@ -1,6 +1,7 @@
 //! `relievo train-edges --data DIR --out DIR`: trains the DStroke edge net (thesis §5.2) on a
-//! `relievo synth` data set, with a progress bar, periodic validation on held-out samples,
-//! checkpoints and resume.
+//! `relievo synth` data set, with a progress bar, periodic validation on held-out samples
+//! (edge precision/recall/F-score, and the stroke mIoU and F1@0.5 through trapped-ball
+//! segmentation against the samples' true strokes), checkpoints and resume.
 //!
 //! The output folder is a checkpoint (`generator.bpk`, `discriminator.bpk`, `opt_g.bpk`,
 //! `opt_d.bpk`, `state.json`, replaced atomically, `state.json` last) plus the shipped form
@@ -138,6 +139,59 @@ pub fn edge_score(net: &EdgeNet, pairs: &[Pair]) -> Result<EdgeScore, String> {
     })
 }
 
+/// A held-out sample for the stroke score: its true strokes (with the linear painting).
+pub struct ValStrokes {
+    /// The true stroke set of the sample.
+    pub truth: relievo_types::StrokeSet,
+}
+
+/// Loads the true stroke sets of the validation folders (`None` for a folder without one).
+fn load_val_truth(dir: &Path) -> Vec<Option<ValStrokes>> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|r| r.filter_map(Result::ok).map(|e| e.path()).collect())
+        .unwrap_or_default();
+    dirs.retain(|p| p.join("painting.png").is_file() && p.join("edges.png").is_file());
+    dirs.sort();
+    dirs.iter()
+        .map(|d| {
+            relievo_nodes_strokes::load_folder(d)
+                .ok()
+                .map(|truth| ValStrokes { truth })
+        })
+        .collect()
+}
+
+/// Mean stroke IoU and F1 at IoU 0.5 of the net's edges through trapped-ball segmentation
+/// (default parameters; hard regions, which is all the mIoU looks at) on the samples with a
+/// true stroke set.
+///
+/// # Errors
+/// When inference or segmentation fails.
+pub fn stroke_score(
+    net: &EdgeNet,
+    pairs: &[Pair],
+    truth: &[Option<ValStrokes>],
+) -> Result<Option<(f64, f64)>, String> {
+    use relievo_nodes_segment::{TrappedBallParams, edge_mask, hard_strokes, trapped_ball};
+    let (mut miou, mut f1, mut n) = (0.0, 0.0, 0usize);
+    for (p, t) in pairs.iter().zip(truth) {
+        let Some(t) = t else { continue };
+        let (w, h) = (p.width, p.height);
+        let prob = net
+            .predict(&interleaved(p), w, h)
+            .map_err(|e| e.to_string())?;
+        let edges = relievo_types::Image::from_vec(w, h, 1, prob).map_err(|e| e.to_string())?;
+        let labels = trapped_ball(&edge_mask(&edges, 0.5), w, h, &TrappedBallParams::default())
+            .map_err(|e| e.to_string())?;
+        let pred = hard_strokes(&t.truth.painting, &labels).map_err(|e| e.to_string())?;
+        let m = relievo_nodes_metrics::evaluate(&pred, &t.truth).map_err(|e| e.to_string())?;
+        miou += m.mean_iou;
+        f1 += m.f1_at_05;
+        n += 1;
+    }
+    Ok((n > 0).then(|| (miou / n as f64, f1 / n as f64)))
+}
+
 /// A pair's painting as interleaved sRGB in `[0, 1]` (what [`EdgeNet::predict`] takes).
 #[must_use]
 pub fn interleaved(p: &Pair) -> Vec<f32> {
@@ -206,6 +260,7 @@ fn train(args: &TrainArgs) -> Result<(), String> {
         Some(v) => load_pairs(v).map_err(|e| e.to_string())?,
         None => Vec::new(),
     };
+    let val_truth = args.val.as_deref().map(load_val_truth).unwrap_or_default();
     eprintln!(
         "train-edges: {} training and {} validation samples loaded in {:.1} s",
         pairs.len(),
@@ -230,6 +285,13 @@ fn train(args: &TrainArgs) -> Result<(), String> {
         config.balanced_l1 = !args.plain_l1;
         Trainer::new(config).map_err(|e| e.to_string())?
     };
+    let crop = trainer.state.config.crop;
+    if let Some(p) = pairs.iter().find(|p| p.width < crop || p.height < crop) {
+        return Err(format!(
+            "a sample is {}x{} pixels, smaller than the {crop}x{crop} training crop (make the data with `relievo synth --size {crop}` or more)",
+            p.width, p.height
+        ));
+    }
     let mut pairs = pairs;
     let batch = trainer.state.config.batch as u64;
     let bar = if args.quiet {
@@ -256,10 +318,15 @@ fn train(args: &TrainArgs) -> Result<(), String> {
     let (mut d_avg, mut l1_avg) = (0.0f64, 0.0f64);
     let mut since = 0u64;
     loop {
+        // Done when the last epoch is used up (a batch may straddle epochs, so also when a
+        // later one has begun).
+        let done = |t: &Trainer, n: usize| {
+            t.state.epoch >= args.epochs || (t.at_epoch_end(n) && t.state.epoch + 1 >= args.epochs)
+        };
+        if done(&trainer, pairs.len()) {
+            break;
+        }
         if trainer.at_epoch_end(pairs.len()) {
-            if trainer.state.epoch + 1 >= args.epochs {
-                break;
-            }
             // The data folder may still be growing (`relievo synth` running beside us):
             // take in the samples completed since.
             if let Ok(n) = count_samples(&args.data)
@@ -285,8 +352,7 @@ fn train(args: &TrainArgs) -> Result<(), String> {
             l.d, l.g_gan, l.g_l1
         ));
         let timed_out = args.minutes > 0.0 && t0.elapsed().as_secs_f64() > args.minutes * 60.0;
-        let at_end = timed_out
-            || (trainer.at_epoch_end(pairs.len()) && trainer.state.epoch + 1 >= args.epochs);
+        let at_end = timed_out || done(&trainer, pairs.len());
         if trainer.state.step % args.val_every == 0 || at_end {
             let net =
                 EdgeNet::from_generator(trainer.state.config.net.clone(), trainer.generator());
@@ -295,6 +361,7 @@ fn train(args: &TrainArgs) -> Result<(), String> {
             } else {
                 Some(edge_score(&net, &val)?)
             };
+            let strokes = stroke_score(&net, &val, &val_truth)?;
             let record = serde_json::json!({
                 "step": trainer.state.step,
                 "epoch": trainer.state.epoch,
@@ -303,6 +370,7 @@ fn train(args: &TrainArgs) -> Result<(), String> {
                 "mean_d_loss": d_avg / since.max(1) as f64,
                 "mean_l1": l1_avg / since.max(1) as f64,
                 "edges": score,
+                "strokes": strokes.map(|(miou, f1)| serde_json::json!({"mean_iou": miou, "f1_at_05": f1})),
             });
             say(format!("validation: {record}"));
             trainer.state.history.push(record.clone());

@@ -404,3 +404,71 @@ fn synth_writes_sample_folders_reproducibly_and_skips_them_on_a_rerun() {
     let o = relievo(&["synth", "--size", "0", "--out", "c"], p.path());
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+#[test]
+fn train_edges_trains_checkpoints_resumes_and_refuses_too_small_samples() {
+    let t = tempfile::tempdir().unwrap();
+    let p = t.path();
+    let ok = |o: &Output| assert!(o.status.success(), "{}", stderr(o));
+    ok(&relievo(
+        &[
+            "synth", "--count", "3", "--size", "128", "--seed", "5", "--out", "data", "-q",
+        ],
+        p,
+    ));
+    ok(&relievo(
+        &[
+            "synth", "--count", "1", "--size", "128", "--seed", "6", "--out", "val", "-q",
+        ],
+        p,
+    ));
+    let args = [
+        "train-edges",
+        "--data",
+        "data",
+        "--val",
+        "val",
+        "--out",
+        "w",
+        "--epochs",
+        "1",
+        "-q",
+    ];
+    let o = relievo(&args, p);
+    ok(&o);
+    let log = stderr(&o);
+    assert!(
+        log.contains("\"f_score\"") && log.contains("\"mean_iou\""),
+        "{log}"
+    );
+    for f in [
+        "edges.bpk",
+        "edges.json",
+        "generator.bpk",
+        "opt_g.bpk",
+        "state.json",
+    ] {
+        assert!(p.join("w").join(f).is_file(), "{f}");
+    }
+    // A resumed run continues from the checkpoint's step.
+    let mut more = args.to_vec();
+    more[8] = "2";
+    more.push("--resume");
+    let o = relievo(&more, p);
+    ok(&o);
+    assert!(stderr(&o).contains("resumed at step 1"), "{}", stderr(&o));
+    // Samples smaller than the training crop are a clean error.
+    ok(&relievo(
+        &[
+            "synth", "--count", "1", "--size", "64", "--out", "small", "-q",
+        ],
+        p,
+    ));
+    let o = relievo(&["train-edges", "--data", "small", "--out", "w2", "-q"], p);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("smaller than the 128x128 training crop"),
+        "{}",
+        stderr(&o)
+    );
+}
