@@ -139,25 +139,16 @@ pub fn edge_score(net: &EdgeNet, pairs: &[Pair]) -> Result<EdgeScore, String> {
     })
 }
 
-/// A held-out sample for the stroke score: its true strokes (with the linear painting).
-pub struct ValStrokes {
-    /// The true stroke set of the sample.
-    pub truth: relievo_types::StrokeSet,
-}
-
-/// Loads the true stroke sets of the validation folders (`None` for a folder without one).
-fn load_val_truth(dir: &Path) -> Vec<Option<ValStrokes>> {
+/// Loads the true stroke sets of the validation folders, in [`load_pairs`]' order (`None` for
+/// a folder without one).
+fn load_val_truth(dir: &Path) -> Vec<Option<relievo_types::StrokeSet>> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|r| r.filter_map(Result::ok).map(|e| e.path()).collect())
         .unwrap_or_default();
     dirs.retain(|p| p.join("painting.png").is_file() && p.join("edges.png").is_file());
     dirs.sort();
     dirs.iter()
-        .map(|d| {
-            relievo_nodes_strokes::load_folder(d)
-                .ok()
-                .map(|truth| ValStrokes { truth })
-        })
+        .map(|d| relievo_nodes_strokes::load_folder(d).ok())
         .collect()
 }
 
@@ -170,7 +161,7 @@ fn load_val_truth(dir: &Path) -> Vec<Option<ValStrokes>> {
 pub fn stroke_score(
     net: &EdgeNet,
     pairs: &[Pair],
-    truth: &[Option<ValStrokes>],
+    truth: &[Option<relievo_types::StrokeSet>],
 ) -> Result<Option<(f64, f64)>, String> {
     use relievo_nodes_segment::{TrappedBallParams, edge_mask, hard_strokes, trapped_ball};
     let (mut miou, mut f1, mut n) = (0.0, 0.0, 0usize);
@@ -183,8 +174,8 @@ pub fn stroke_score(
         let edges = relievo_types::Image::from_vec(w, h, 1, prob).map_err(|e| e.to_string())?;
         let labels = trapped_ball(&edge_mask(&edges, 0.5), w, h, &TrappedBallParams::default())
             .map_err(|e| e.to_string())?;
-        let pred = hard_strokes(&t.truth.painting, &labels).map_err(|e| e.to_string())?;
-        let m = relievo_nodes_metrics::evaluate(&pred, &t.truth).map_err(|e| e.to_string())?;
+        let pred = hard_strokes(&t.painting, &labels).map_err(|e| e.to_string())?;
+        let m = relievo_nodes_metrics::evaluate(&pred, t).map_err(|e| e.to_string())?;
         miou += m.mean_iou;
         f1 += m.f1_at_05;
         n += 1;

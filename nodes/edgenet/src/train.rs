@@ -503,11 +503,6 @@ pub fn load_pair(dir: &Path) -> Result<Pair, EdgeNetError> {
 }
 
 impl Trainer {
-    /// The device the networks live on.
-    #[must_use]
-    pub fn device(&self) -> &Device {
-        &self.device
-    }
     /// Saves only the inference generator (the shipped weights form) to `path`, its weights
     /// stored as f16 (half the size; they are widened back to f32 on load, and predictions
     /// move by less than 0.01 in probability — tested).
@@ -518,6 +513,3 @@ impl Trainer {
         save_record(crate::predict::to_f16(self.generator()).into_record(), path)
     }
 }
-
-#[allow(dead_code)]
-fn _assert_module<M: Module>() {}

@@ -280,6 +280,6 @@ mod tests {
         // Deterministic.
         assert_eq!(write_glb(&mesh).unwrap(), glb);
 
-        // The Khronos validator runs in tests/gltf_validator.rs where it is installed.
+        // The Khronos validator runs in gltf_validator_tests.rs where it is installed.
     }
 }

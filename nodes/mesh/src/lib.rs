@@ -17,6 +17,9 @@ pub mod obj;
 pub mod preview;
 pub mod stl;
 
+#[cfg(test)]
+mod gltf_validator_tests;
+
 pub use mesh::{BuildOptions, Mesh, MeshGroup, build_mesh};
 
 /// Why a mesh could not be built, exported or rendered.
