@@ -48,7 +48,7 @@ impl NetConfig {
         }
     }
 
-    /// The CPU default: 6 levels of 16 base filters (about 1.7 M generator parameters), and a
+    /// The CPU default: 6 levels of 16 base filters (about 1.8 M generator parameters), and a
     /// 16-filter discriminator; it trains to a useful edge model on 2 cores in about an hour.
     #[must_use]
     pub fn cpu() -> Self {
@@ -315,10 +315,11 @@ mod tests {
     }
 
     #[test]
-    fn cpu_generator_has_about_1_7_m_parameters() {
+    fn cpu_generator_has_about_1_8_m_parameters() {
         let device = Device::flex();
         let g = Generator::new(&NetConfig::cpu(), &device);
-        let n = g.num_params();
-        assert!((1_500_000..2_000_000).contains(&n), "{n}");
+        // By hand from the layer sizes: 1 829 681 weights, biases and BatchNorm γ/β, plus the
+        // running mean and variance of the 720 BatchNorm channels.
+        assert_eq!(g.num_params(), 1_829_681 + 2 * 720);
     }
 }
