@@ -10,10 +10,17 @@
 //! - `b_k = p̄_k − a_kᵀ μ_k`,
 //! - `ā_i`, `b̄_i` the means of `a_k`, `b_k` over the windows that contain `i`.
 //!
-//! Every mean is a box filter ([`box_sum`], running sums: `O(N)` whatever the radius) divided
-//! by the number of image pixels in the window: windows are clipped at the image border (as
-//! in the paper's MATLAB code, `N = boxfilter(ones)`), not reflected. Sums run in `f64`,
-//! images are `f32`.
+//! Every mean is a box filter (running sums: `O(N)` whatever the radius) divided by the
+//! number of image pixels in the window: windows are clipped at the image border (as in the
+//! paper's MATLAB code, `N = boxfilter(ones)`), not reflected. Sums run in `f64`, images are
+//! `f32`.
+//!
+//! The grey filter runs whole-image box filters ([`box_sum`]). The colour filter, with 13
+//! window sums a pixel before `a`, `b` and 4 after, is streamed instead: strips of rows, each
+//! keeping running column sums of the quantities it needs (`I`, `I Iᵀ`, `p`, `I p`, made on
+//! the fly from the guide and the input) and a ring of the last `2r + 2` rows of `a`, `b`, so
+//! that no full-size intermediate image is written: a whole-image version, with some 30 such
+//! buffers a call, spent much of its time on their page faults and memory traffic.
 
 use rayon::prelude::*;
 
@@ -239,17 +246,335 @@ pub fn guided_filter_gray(
         .collect()
 }
 
-/// A colour guide prepared for filtering many inputs (He et al. Eqs. 19–21): its planes, the
+/// Rows per strip of the streaming colour filter ([`filter_rows`]). Strips are filtered
+/// independently (in parallel), each starting its running sums afresh from its own first
+/// rows, so the rounding of every sum depends on where strips start: the layout depends only
+/// on the image height and the radius, never on the thread count, which keeps the output
+/// byte-identical at any thread count. At least `8r` rows a strip keep the `2r` rows of `a`,
+/// `b` that neighbouring strips both compute a small share of the work.
+fn strip_rows(h: usize, r: usize) -> usize {
+    r.saturating_mul(8).max(h.div_ceil(8).min(128)).max(16)
+}
+
+/// Adds `v` to `acc`, lane by lane.
+#[inline(always)]
+fn add_lanes<const N: usize>(acc: &mut [f64; N], v: &[f64; N]) {
+    for (a, &b) in acc.iter_mut().zip(v) {
+        *a += b;
+    }
+}
+
+/// Vertical window sums of row `y` from scratch: `col[x] = Σ load(y')(x)` over the rows `y'`
+/// of the window of `y` clipped to `0..h`, top to bottom. `load(y)` gives row `y`'s
+/// quantities by column.
+fn sweep_start<const N: usize, F, G>(
+    col: &mut Vec<[f64; N]>,
+    w: usize,
+    h: usize,
+    r: usize,
+    y: usize,
+    load: &F,
+) where
+    F: Fn(usize) -> G,
+    G: Fn(usize) -> [f64; N],
+{
+    col.clear();
+    col.resize(w, [0.0; N]);
+    for yy in y.saturating_sub(r)..=(y + r).min(h - 1) {
+        let row = load(yy);
+        for (x, c) in col.iter_mut().enumerate() {
+            add_lanes(c, &row(x));
+        }
+    }
+}
+
+/// Moves the vertical window sums `col` from row `y` to row `y + 1` (a running sum: `O(1)` a
+/// column whatever the radius): adds row `y + r + 1` and removes row `y − r` where they are
+/// inside the image. The rows are asked for again rather than kept: they are cheap to make
+/// from the guide and the input, and still in cache.
+fn sweep_advance<const N: usize, F, G>(col: &mut [[f64; N]], h: usize, r: usize, y: usize, load: &F)
+where
+    F: Fn(usize) -> G,
+    G: Fn(usize) -> [f64; N],
+{
+    let add = (y + r + 1 < h).then(|| load(y + r + 1));
+    let sub = (y >= r).then(|| load(y - r));
+    match (add, sub) {
+        (Some(add), Some(sub)) => {
+            for (x, c) in col.iter_mut().enumerate() {
+                let (a, s) = (add(x), sub(x));
+                for ((c, a), s) in c.iter_mut().zip(a).zip(s) {
+                    *c += a - s;
+                }
+            }
+        }
+        (Some(add), None) => {
+            for (x, c) in col.iter_mut().enumerate() {
+                add_lanes(c, &add(x));
+            }
+        }
+        (None, Some(sub)) => {
+            for (x, c) in col.iter_mut().enumerate() {
+                for (c, s) in c.iter_mut().zip(sub(x)) {
+                    *c -= s;
+                }
+            }
+        }
+        (None, None) => {}
+    }
+}
+
+/// Horizontal window sums of the column sums `col` (windows clipped to the row) by a running
+/// sum from the left: `emit(x, s)` gets the window sums of pixel `x`, in order.
+#[inline(always)]
+fn sweep_row<const N: usize>(col: &[[f64; N]], r: usize, mut emit: impl FnMut(usize, &[f64; N])) {
+    let w = col.len();
+    let mut s = [0.0; N];
+    for c in &col[..=r.min(w - 1)] {
+        add_lanes(&mut s, c);
+    }
+    // After pixel x the window gains column x + r + 1 while x < add_end and loses column
+    // x − r from x = sub_start on: four phases without per-pixel tests.
+    let (add_end, sub_start) = (w.saturating_sub(r + 1), r.min(w));
+    for x in 0..add_end.min(sub_start) {
+        emit(x, &s);
+        add_lanes(&mut s, &col[x + r + 1]);
+    }
+    if add_end > sub_start {
+        for x in sub_start..add_end {
+            emit(x, &s);
+            let (a, m) = (&col[x + r + 1], &col[x - r]);
+            for ((s, a), m) in s.iter_mut().zip(a).zip(m) {
+                *s += a - m;
+            }
+        }
+    } else {
+        for x in add_end..sub_start {
+            emit(x, &s);
+        }
+    }
+    for x in add_end.max(sub_start)..w {
+        emit(x, &s);
+        for (s, m) in s.iter_mut().zip(&col[x - r]) {
+            *s -= m;
+        }
+    }
+}
+
+/// `1 / |ω|` for the pixels of one row, `|ω| = cx[x] · cy` the number of image pixels in the
+/// window; kept while `cy` does not change (all the rows away from the top and bottom).
+#[derive(Clone, Debug, Default)]
+struct InvCounts {
+    cy: f32,
+    row: Vec<f64>,
+}
+
+impl InvCounts {
+    fn get(&mut self, cx: &[f32], cy: f32) -> &[f64] {
+        if self.cy != cy || self.row.len() != cx.len() {
+            self.row.clear();
+            self.row.extend(cx.iter().map(|&c| 1.0 / f64::from(c * cy)));
+            self.cy = cy;
+        }
+        &self.row
+    }
+}
+
+/// Working memory of [`filter_rows`], for a first pass over `N` quantities a pixel.
+#[derive(Clone, Debug, Default)]
+struct Scratch<const N: usize> {
+    /// Vertical window sums of the first pass (the `N` quantities) and of the second (`a`, `b`).
+    col1: Vec<[f64; N]>,
+    col2: Vec<[f64; 4]>,
+    /// The last `2r + 2` rows of `a_k` (3 values) and `b_k`, cyclically.
+    ring: Vec<[f32; 4]>,
+    inv1: InvCounts,
+    inv2: InvCounts,
+}
+
+/// Reusable working memory for [`ColorGuide::filter_box_with`]: `O(width · radius)` buffers
+/// that many calls (one per region in soft segmentation) can share.
+#[derive(Clone, Debug, Default)]
+pub struct FilterScratch(Scratch<4>);
+
+/// The image (or box) being filtered: size, radius and the window pixel counts by column and
+/// by row (`|ω| = cx[x] · cy[y]`).
+struct Grid<'a> {
+    w: usize,
+    h: usize,
+    r: usize,
+    cx: &'a [f32],
+    cy: &'a [f32],
+}
+
+/// Both box-filter passes of the guided filter, streamed, for the output rows
+/// `y0..y0 + out.len() / w`.
+///
+/// First pass: the window sums of the `N` quantities `load` gives (`I`, `p`, products)
+/// become `(a_k, b_k) = ab(y, x, sums, 1 / |ω_k|)` row by row into a ring of `2r + 2`
+/// rows; second pass: the window sums of `a`, `b` become `out = q(y, x, sums, 1 / |ω|)`.
+/// Only `O(w · r)` memory is touched besides the inputs and `out` (no full-size
+/// intermediate images, which cost more in page faults and memory traffic than in
+/// arithmetic), sums run in `f64`. The strip needs `a`, `b` on rows `y0 − r .. y1 + r`,
+/// hence first-pass sums from row `y0 − 2r` on.
+fn filter_rows<const N: usize, F, G>(
+    grid: &Grid,
+    y0: usize,
+    out: &mut [f32],
+    load: &F,
+    ab: impl Fn(usize, usize, &[f64; N], f64) -> [f32; 4],
+    q: impl Fn(usize, usize, &[f64; 4], f64) -> f32,
+    sc: &mut Scratch<N>,
+) where
+    F: Fn(usize) -> G,
+    G: Fn(usize) -> [f64; N],
+{
+    let Grid { w, h, r, cx, cy } = *grid;
+    let y1 = y0 + out.len() / w;
+    let ya = y0.saturating_sub(r);
+    let yb = (y1 + r).min(h);
+    // Rows y − r − 1 ..= y + r are in use while output row y is made.
+    let slots = (2 * r + 2).min(yb - ya);
+    sc.ring.clear();
+    sc.ring.resize(slots * w, [0.0; 4]);
+    sc.inv1.row.clear();
+    sc.inv2.row.clear();
+    let mut next = ya;
+    for yo in y0..y1 {
+        while next <= (yo + r).min(h - 1) {
+            if next == ya {
+                sweep_start(&mut sc.col1, w, h, r, ya, load);
+            } else {
+                sweep_advance(&mut sc.col1, h, r, next - 1, load);
+            }
+            let inv = sc.inv1.get(cx, cy[next]);
+            let slot = (next - ya) % slots;
+            let row = &mut sc.ring[slot * w..(slot + 1) * w];
+            sweep_row(&sc.col1, r, |x, s| row[x] = ab(next, x, s, inv[x]));
+            next += 1;
+        }
+        let ring = &sc.ring;
+        let rows = |y: usize| {
+            let slot = (y - ya) % slots;
+            let row = &ring[slot * w..(slot + 1) * w];
+            move |x: usize| row[x].map(f64::from)
+        };
+        if yo == y0 {
+            sweep_start(&mut sc.col2, w, h, r, yo, &rows);
+        } else {
+            sweep_advance(&mut sc.col2, h, r, yo - 1, &rows);
+        }
+        let inv = sc.inv2.get(cx, cy[yo]);
+        let line = &mut out[(yo - y0) * w..(yo - y0 + 1) * w];
+        sweep_row(&sc.col2, r, |x, s| line[x] = q(yo, x, s, inv[x]));
+    }
+}
+
+/// The guide's first-pass quantities: `I_c` and the products `I_c I_d` (`c ≤ d`), exact in
+/// `f64`.
+#[inline(always)]
+fn guide_quantities(g: [f32; 3]) -> [f64; 9] {
+    let [r, g, b] = g.map(f64::from);
+    [r, g, b, r * r, r * g, r * b, g * g, g * b, b * b]
+}
+
+/// The input's first-pass quantities: `p` and `I_c p`.
+#[inline(always)]
+fn input_quantities(g: [f32; 3], p: f32) -> [f64; 4] {
+    let [r, g, b] = g.map(f64::from);
+    let p = f64::from(p);
+    [p, r * p, g * p, b * p]
+}
+
+/// [`guide_quantities`] then [`input_quantities`], for the one-pass filter.
+#[inline(always)]
+fn all_quantities(g: [f32; 3], p: f32) -> [f64; 13] {
+    let [r, g, b] = g.map(f64::from);
+    let p = f64::from(p);
+    [
+        r,
+        g,
+        b,
+        r * r,
+        r * g,
+        r * b,
+        g * g,
+        g * b,
+        b * b,
+        p,
+        r * p,
+        g * p,
+        b * p,
+    ]
+}
+
+/// The window means `μ_k` and `(Σ_k + εU)⁻¹` (entries rr, rg, rb, gg, gb, bb, by the adjugate
+/// over the determinant), He et al. Eq. 19, from the window sums of `I_c` and `I_c I_d` and
+/// `c = 1 / |ω_k|`.
+#[inline(always)]
+fn guide_moments(s: &[f64; 9], c: f64, eps: f64) -> ([f64; 3], [f64; 6]) {
+    let m = [s[0] * c, s[1] * c, s[2] * c];
+    let rr = s[3] * c - m[0] * m[0] + eps;
+    let rg = s[4] * c - m[0] * m[1];
+    let rb = s[5] * c - m[0] * m[2];
+    let gg = s[6] * c - m[1] * m[1] + eps;
+    let gb = s[7] * c - m[1] * m[2];
+    let bb = s[8] * c - m[2] * m[2] + eps;
+    let i_rr = gg * bb - gb * gb;
+    let i_rg = gb * rb - rg * bb;
+    let i_rb = rg * gb - gg * rb;
+    let i_gg = rr * bb - rb * rb;
+    let i_gb = rb * rg - rr * gb;
+    let i_bb = rr * gg - rg * rg;
+    let det = 1.0 / (rr * i_rr + rg * i_rg + rb * i_rb);
+    (m, [i_rr, i_rg, i_rb, i_gg, i_gb, i_bb].map(|v| v * det))
+}
+
+/// `a_k = (Σ_k + εU)⁻¹ (mean_k(I p) − μ_k p̄_k)` and `b_k = p̄_k − a_kᵀ μ_k` (He et al. Eqs.
+/// 19–20) from the guide's window moments ([`guide_moments`]), the window sums `s` of `p`
+/// and `I_c p`, and `c = 1 / |ω_k|`.
+#[inline(always)]
+fn coefficients(m: [f64; 3], v: [f64; 6], s: &[f64; 4], c: f64) -> [f32; 4] {
+    if s[0] == 0.0 {
+        // No input in the window: a = 0, b = 0 exactly (what makes filter_box exact).
+        return [0.0; 4];
+    }
+    let mp = s[0] * c;
+    let cov = [
+        s[1] * c - m[0] * mp,
+        s[2] * c - m[1] * mp,
+        s[3] * c - m[2] * mp,
+    ];
+    let ar = v[0] * cov[0] + v[1] * cov[1] + v[2] * cov[2];
+    let ag = v[1] * cov[0] + v[3] * cov[1] + v[4] * cov[2];
+    let ab = v[2] * cov[0] + v[4] * cov[1] + v[5] * cov[2];
+    [
+        ar as f32,
+        ag as f32,
+        ab as f32,
+        (mp - ar * m[0] - ag * m[1] - ab * m[2]) as f32,
+    ]
+}
+
+/// `q_i = ā_iᵀ I_i + b̄_i` (He et al. Eq. 21) from the window sums `s` of `a` and `b` and
+/// `c = 1 / |ω_i|` (the number of windows that contain `i`).
+#[inline(always)]
+fn output(g: [f32; 3], s: &[f64; 4], c: f64) -> f32 {
+    let [r, g, b] = g.map(f64::from);
+    ((s[0] * r + s[1] * g + s[2] * b + s[3]) * c) as f32
+}
+
+/// A colour guide prepared for filtering many inputs (He et al. Eqs. 19–21): its pixels, the
 /// window means `μ_k` and the inverses `(Σ_k + εU)⁻¹`, which do not depend on the filtered
-/// input. Filtering one input then costs 8 box filters ([`ColorGuide::filter_box`]), over
-/// the whole image or any box of it.
+/// input. Filtering one input then costs the two streamed box-filter passes over `p`, `I p`
+/// and over `a`, `b` ([`ColorGuide::filter_box`]), over the whole image or any box of it.
 #[derive(Clone, Debug)]
 pub struct ColorGuide {
     width: usize,
     height: usize,
     radius: usize,
-    /// Guide planes R, G, B.
-    guide: [Vec<f32>; 3],
+    /// Guide pixels R, G, B.
+    guide: Vec<[f32; 3]>,
     /// Per pixel: the window means of R, G, B, then `(Σ_k + εU)⁻¹` (entries rr, rg, rb, gg,
     /// gb, bb).
     stats: Vec<[f32; 9]>,
@@ -269,66 +594,44 @@ impl ColorGuide {
         let n = width * height;
         assert_eq!(rgb.len(), 3 * n, "guide is not width x height x 3");
         assert!(eps > 0.0 && eps.is_finite(), "eps must be positive");
-        let guide: [Vec<f32>; 3] =
-            std::array::from_fn(|c| rgb.iter().skip(c).step_by(3).copied().collect());
-        let (cx, cy) = (counts(width, radius), counts(height, radius));
-        // Sums of I_c and of the products I_c I_d (c ≤ d), all in parallel.
-        const PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
-        let sums: Vec<Vec<f32>> = (0..9)
-            .into_par_iter()
-            .map(|k| {
-                let mut dst = vec![0f32; n];
-                if k < 3 {
-                    box_sum(&guide[k], width, height, radius, &mut dst);
-                } else {
-                    let (c, d) = PAIRS[k - 3];
-                    let (gc, gd) = (&guide[c], &guide[d]);
-                    let product = |y: usize, buf: &mut [f32]| {
-                        let span = y * width..(y + 1) * width;
-                        for ((o, &a), &b) in buf.iter_mut().zip(&gc[span.clone()]).zip(&gd[span]) {
-                            *o = a * b;
+        // A window wider than the image is the whole image: clamping keeps index sums small.
+        let r = radius.min(width.max(height));
+        let guide = rgb.as_chunks::<3>().0.to_vec();
+        let (cx, cy) = (counts(width, r), counts(height, r));
+        let mut stats = vec![[0f32; 9]; n];
+        if n > 0 {
+            // One streamed pass: the window sums of I and of I Iᵀ become the stored moments
+            // row by row, in strips of rows (see strip_rows).
+            let eps = f64::from(eps);
+            let rows = strip_rows(height, r);
+            let load = |y: usize| {
+                let row = &guide[y * width..(y + 1) * width];
+                move |x: usize| guide_quantities(row[x])
+            };
+            stats
+                .par_chunks_mut(rows * width)
+                .enumerate()
+                .for_each_init(
+                    || (Vec::new(), InvCounts::default()),
+                    |(col, inv), (k, strip)| {
+                        for (j, line) in strip.chunks_exact_mut(width).enumerate() {
+                            let y = k * rows + j;
+                            if j == 0 {
+                                sweep_start(col, width, height, r, y, &load);
+                            } else {
+                                sweep_advance(col, height, r, y - 1, &load);
+                            }
+                            let inv = inv.get(&cx, cy[y]);
+                            sweep_row(col, r, |x, s| {
+                                let (m, v) = guide_moments(s, inv[x], eps);
+                                let [m0, m1, m2] = m.map(|v| v as f32);
+                                let [v0, v1, v2, v3, v4, v5] = v.map(|v| v as f32);
+                                line[x] = [m0, m1, m2, v0, v1, v2, v3, v4, v5];
+                            });
                         }
-                    };
-                    box_sum_rows(product, width, height, radius, &mut dst);
-                }
-                dst
-            })
-            .collect();
-        let eps = f64::from(eps);
-        // Per pixel: means and the inverse of the regularised covariance (adjugate / det).
-        let stats: Vec<[f32; 9]> = (0..n)
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|i| {
-                let c = 1.0 / f64::from(cx[i % width] * cy[i / width]);
-                let m = [0, 1, 2].map(|k| f64::from(sums[k][i]) * c);
-                let e = |k: usize| f64::from(sums[3 + k][i]) * c;
-                let rr = e(0) - m[0] * m[0] + eps;
-                let rg = e(1) - m[0] * m[1];
-                let rb = e(2) - m[0] * m[2];
-                let gg = e(3) - m[1] * m[1] + eps;
-                let gb = e(4) - m[1] * m[2];
-                let bb = e(5) - m[2] * m[2] + eps;
-                let i_rr = gg * bb - gb * gb;
-                let i_rg = gb * rb - rg * bb;
-                let i_rb = rg * gb - gg * rb;
-                let i_gg = rr * bb - rb * rb;
-                let i_gb = rb * rg - rr * gb;
-                let i_bb = rr * gg - rg * rg;
-                let det = 1.0 / (rr * i_rr + rg * i_rg + rb * i_rb);
-                [
-                    m[0] as f32,
-                    m[1] as f32,
-                    m[2] as f32,
-                    (i_rr * det) as f32,
-                    (i_rg * det) as f32,
-                    (i_rb * det) as f32,
-                    (i_gg * det) as f32,
-                    (i_gb * det) as f32,
-                    (i_bb * det) as f32,
-                ]
-            })
-            .collect();
+                    },
+                );
+        }
         ColorGuide {
             width,
             height,
@@ -380,6 +683,21 @@ impl ColorGuide {
     /// When the box is not inside the image or `p` does not hold its area.
     #[must_use]
     pub fn filter_box(&self, p: &[f32], bbox: [usize; 4]) -> Vec<f32> {
+        self.filter_box_with(p, bbox, &mut FilterScratch::default())
+    }
+
+    /// [`Self::filter_box`] with working memory kept in `scratch` for the next call (the
+    /// result does not depend on what `scratch` held).
+    ///
+    /// # Panics
+    /// When the box is not inside the image or `p` does not hold its area.
+    #[must_use]
+    pub fn filter_box_with(
+        &self,
+        p: &[f32],
+        bbox: [usize; 4],
+        scratch: &mut FilterScratch,
+    ) -> Vec<f32> {
         let [x0, y0, x1, y1] = bbox;
         assert!(
             x0 <= x1 && y0 <= y1 && x1 <= self.width && y1 <= self.height,
@@ -391,99 +709,50 @@ impl ColorGuide {
         if n == 0 {
             return Vec::new();
         }
-        let r = self.radius;
-        let at = |bx: usize, by: usize| (y0 + by) * self.width + x0 + bx;
-        let count = |bx: usize, by: usize| f64::from(self.cx[x0 + bx] * self.cy[y0 + by]);
-        let parallel = n >= 1 << 16;
-        let boxed = |srcs: Vec<Vec<f32>>| -> Vec<Vec<f32>> {
-            let run = |src: &Vec<f32>| {
-                let mut d = vec![0f32; n];
-                box_sum(src, bw, bh, r, &mut d);
-                d
-            };
-            if parallel {
-                srcs.par_iter().map(run).collect()
-            } else {
-                srcs.iter().map(run).collect()
-            }
+        let r = self.radius.min(self.width.max(self.height));
+        let grid = Grid {
+            w: bw,
+            h: bh,
+            r,
+            cx: &self.cx[x0..x1],
+            cy: &self.cy[y0..y1],
         };
-        // Sums of p and of I_c p (c = 0, 1, 2), products made row by row.
-        let sum_of = |c: usize| {
-            let mut d = vec![0f32; n];
-            if c == 0 {
-                box_sum(p, bw, bh, r, &mut d);
-            } else {
-                let g = &self.guide[c - 1];
-                let product = |by: usize, buf: &mut [f32]| {
-                    let gi = at(0, by);
-                    for ((o, &gv), &pv) in buf
-                        .iter_mut()
-                        .zip(&g[gi..gi + bw])
-                        .zip(&p[by * bw..(by + 1) * bw])
-                    {
-                        *o = gv * pv;
-                    }
-                };
-                box_sum_rows(product, bw, bh, r, &mut d);
-            }
-            d
+        // Box row `by`, column `bx` is image pixel `at(by) + bx`.
+        let at = |by: usize| (y0 + by) * self.width + x0;
+        let load = |by: usize| {
+            let g = &self.guide[at(by)..at(by) + bw];
+            let pr = &p[by * bw..(by + 1) * bw];
+            move |bx: usize| input_quantities(g[bx], pr[bx])
         };
-        let s: Vec<Vec<f32>> = if parallel {
-            (0..4).into_par_iter().map(sum_of).collect()
+        let ab = |by: usize, bx: usize, s: &[f64; 4], c: f64| {
+            let st = self.stats[at(by) + bx].map(f64::from);
+            let m = [st[0], st[1], st[2]];
+            let v = [st[3], st[4], st[5], st[6], st[7], st[8]];
+            coefficients(m, v, s, c)
+        };
+        let q = |by: usize, bx: usize, s: &[f64; 4], c: f64| output(self.guide[at(by) + bx], s, c);
+        let mut out = vec![0f32; n];
+        let rows = strip_rows(bh, r);
+        if n >= 1 << 16 && bh > rows {
+            out.par_chunks_mut(rows * bw).enumerate().for_each_init(
+                Scratch::default,
+                |sc, (k, strip)| {
+                    filter_rows(&grid, k * rows, strip, &load, ab, q, sc);
+                },
+            );
         } else {
-            (0..4).map(sum_of).collect()
-        };
-        // a_k (3 planes) and b_k.
-        let mut ab: Vec<Vec<f32>> = (0..4).map(|_| vec![0f32; n]).collect();
-        {
-            let [a0, a1, a2, b] = &mut ab[..] else {
-                unreachable!()
-            };
-            for by in 0..bh {
-                for bx in 0..bw {
-                    let k = by * bw + bx;
-                    let sp = s[0][k];
-                    if sp == 0.0 {
-                        // No input in the window: a = 0, b = 0 exactly.
-                        continue;
-                    }
-                    let i = at(bx, by);
-                    let c = 1.0 / count(bx, by);
-                    let st = &self.stats[i];
-                    let mp = f64::from(sp) * c;
-                    let m = [0, 1, 2].map(|q| f64::from(st[q]));
-                    let cov = [1, 2, 3].map(|q| f64::from(s[q][k]) * c);
-                    let cov = [cov[0] - m[0] * mp, cov[1] - m[1] * mp, cov[2] - m[2] * mp];
-                    let v = |q: usize| f64::from(st[3 + q]);
-                    let ar = v(0) * cov[0] + v(1) * cov[1] + v(2) * cov[2];
-                    let ag = v(1) * cov[0] + v(3) * cov[1] + v(4) * cov[2];
-                    let abb = v(2) * cov[0] + v(4) * cov[1] + v(5) * cov[2];
-                    a0[k] = ar as f32;
-                    a1[k] = ag as f32;
-                    a2[k] = abb as f32;
-                    b[k] = (mp - ar * m[0] - ag * m[1] - abb * m[2]) as f32;
-                }
+            for (k, strip) in out.chunks_mut(rows * bw).enumerate() {
+                filter_rows(&grid, k * rows, strip, &load, ab, q, &mut scratch.0);
             }
         }
-        let m = boxed(ab);
-        let mut q = vec![0f32; n];
-        for by in 0..bh {
-            for bx in 0..bw {
-                let k = by * bw + bx;
-                let i = at(bx, by);
-                let v = f64::from(m[0][k]) * f64::from(self.guide[0][i])
-                    + f64::from(m[1][k]) * f64::from(self.guide[1][i])
-                    + f64::from(m[2][k]) * f64::from(self.guide[2][i])
-                    + f64::from(m[3][k]);
-                q[k] = (v / count(bx, by)) as f32;
-            }
-        }
-        q
+        out
     }
 }
 
-/// The guided filter with a colour guide (He et al. Eqs. 19–21) over the whole image:
-/// [`ColorGuide::new`] then [`ColorGuide::filter`].
+/// The guided filter with a colour guide (He et al. Eqs. 19–21) over the whole image: the
+/// filter of [`ColorGuide::new`] then [`ColorGuide::filter`], in one streamed pass that never
+/// stores the guide's moments (they are used as soon as they are made, in `f64`), so the
+/// result can differ from theirs by float rounding (at most `2.4e-7` on the bench image).
 ///
 /// # Panics
 /// As [`ColorGuide::new`] and [`ColorGuide::filter`].
@@ -496,7 +765,44 @@ pub fn guided_filter_color(
     radius: usize,
     eps: f32,
 ) -> Vec<f32> {
-    ColorGuide::new(rgb, width, height, radius, eps).filter(p)
+    let n = width * height;
+    assert_eq!(rgb.len(), 3 * n, "guide is not width x height x 3");
+    assert!(eps > 0.0 && eps.is_finite(), "eps must be positive");
+    assert_eq!(p.len(), n, "p does not fill the box");
+    if n == 0 {
+        return Vec::new();
+    }
+    let guide = rgb.as_chunks::<3>().0;
+    let r = radius.min(width.max(height));
+    let (cx, cy) = (counts(width, r), counts(height, r));
+    let grid = Grid {
+        w: width,
+        h: height,
+        r,
+        cx: &cx,
+        cy: &cy,
+    };
+    let eps = f64::from(eps);
+    let load = |y: usize| {
+        let g = &guide[y * width..(y + 1) * width];
+        let pr = &p[y * width..(y + 1) * width];
+        move |x: usize| all_quantities(g[x], pr[x])
+    };
+    let ab = |_: usize, _: usize, s: &[f64; 13], c: f64| {
+        let (gs, ps) = s.split_first_chunk::<9>().expect("13 lanes");
+        let (m, v) = guide_moments(gs, c, eps);
+        coefficients(m, v, ps.first_chunk::<4>().expect("13 lanes"), c)
+    };
+    let q = |y: usize, x: usize, s: &[f64; 4], c: f64| output(guide[y * width + x], s, c);
+    let mut out = vec![0f32; n];
+    let rows = strip_rows(height, r);
+    out.par_chunks_mut(rows * width).enumerate().for_each_init(
+        Scratch::default,
+        |sc, (k, strip)| {
+            filter_rows(&grid, k * rows, strip, &load, ab, q, sc);
+        },
+    );
+    out
 }
 
 #[cfg(test)]
@@ -659,40 +965,145 @@ mod tests {
             let d = max_diff(&ours, &want);
             assert!(d < 1e-5, "{w}x{h} r{r} eps{eps}: {d}");
             // An input supported on a small box: filtering in the box grown by 2r is exact.
-            let (sx0, sy0, sx1, sy1) = (w / 3, h / 3, w / 3 + 4, h / 3 + 3);
-            let mut sparse = vec![0f32; w * h];
-            for y in sy0..sy1 {
-                for x in sx0..sx1 {
-                    sparse[y * w + x] = p[y * w + x];
-                }
-            }
+            let (sx0, sy0) = (w / 3, h / 3);
+            let (sparse, bbox, boxed) = sparse_box(&p, w, h, r, [sx0, sy0, sx0 + 4, sy0 + 3]);
             let full = guided_ref(&g, 3, &sparse, w, h, r, eps);
-            let bbox = [
-                sx0.saturating_sub(2 * r),
-                sy0.saturating_sub(2 * r),
-                (sx1 + 2 * r).min(w),
-                (sy1 + 2 * r).min(h),
-            ];
-            let boxed: Vec<f32> = (bbox[1]..bbox[3])
-                .flat_map(|y| (bbox[0]..bbox[2]).map(move |x| (x, y)))
-                .map(|(x, y)| sparse[y * w + x])
-                .collect();
-            let q = guide.filter_box(&boxed, bbox);
-            let bw = bbox[2] - bbox[0];
-            for y in 0..h {
-                for x in 0..w {
-                    let inside = x >= bbox[0] && x < bbox[2] && y >= bbox[1] && y < bbox[3];
-                    let ours = if inside {
-                        f64::from(q[(y - bbox[1]) * bw + x - bbox[0]])
-                    } else {
-                        0.0
-                    };
-                    assert!(
-                        (ours - full[y * w + x]).abs() < 1e-5,
-                        "box {bbox:?} at {x},{y}"
-                    );
-                }
+            assert_box_matches(&guide.filter_box(&boxed, bbox), bbox, &full, w, h);
+        }
+    }
+
+    /// `q`, the filter output on `bbox`, equals `full` there and `full` is 0 outside it.
+    fn assert_box_matches(q: &[f32], bbox: [usize; 4], full: &[f64], w: usize, h: usize) {
+        let bw = bbox[2] - bbox[0];
+        for y in 0..h {
+            for x in 0..w {
+                let inside = x >= bbox[0] && x < bbox[2] && y >= bbox[1] && y < bbox[3];
+                let ours = if inside {
+                    f64::from(q[(y - bbox[1]) * bw + x - bbox[0]])
+                } else {
+                    0.0
+                };
+                assert!(
+                    (ours - full[y * w + x]).abs() < 1e-5,
+                    "box {bbox:?} at {x},{y}"
+                );
             }
         }
+    }
+
+    /// Input supported on `[sx0, sx1) x [sy0, sy1)` of `p`, and the box grown by `2r` (where
+    /// the filter output can be non-zero) with `p` restricted to it.
+    fn sparse_box(
+        p: &[f32],
+        w: usize,
+        h: usize,
+        r: usize,
+        support: [usize; 4],
+    ) -> (Vec<f32>, [usize; 4], Vec<f32>) {
+        let [sx0, sy0, sx1, sy1] = support;
+        let mut sparse = vec![0f32; w * h];
+        for y in sy0..sy1 {
+            for x in sx0..sx1 {
+                sparse[y * w + x] = p[y * w + x];
+            }
+        }
+        let bbox = [
+            sx0.saturating_sub(2 * r),
+            sy0.saturating_sub(2 * r),
+            (sx1 + 2 * r).min(w),
+            (sy1 + 2 * r).min(h),
+        ];
+        let boxed = (bbox[1]..bbox[3])
+            .flat_map(|y| (bbox[0]..bbox[2]).map(move |x| (x, y)))
+            .map(|(x, y)| sparse[y * w + x])
+            .collect();
+        (sparse, bbox, boxed)
+    }
+
+    /// The colour filter runs in strips of rows that each restart their running sums: on an
+    /// image of many strips the one-pass filter, the prepared guide and a box spanning several
+    /// strips (filtered twice with one reused scratch, after a box of the same width elsewhere)
+    /// still match the reference.
+    #[test]
+    fn color_filter_matches_the_reference_across_strips() {
+        let (w, h, r, eps) = (37, 75, 2, 1e-3);
+        assert!(h >= 4 * strip_rows(h, r));
+        let g = noise(3 * w * h, 5);
+        let p = noise(w * h, 6);
+        let want = guided_ref(&g, 3, &p, w, h, r, eps);
+        let one = guided_filter_color(&g, &p, w, h, r, eps as f32);
+        assert!(max_diff(&one, &want) < 1e-5, "{}", max_diff(&one, &want));
+        let guide = ColorGuide::new(&g, w, h, r, eps as f32);
+        let whole = guide.filter(&p);
+        assert!(
+            max_diff(&whole, &want) < 1e-5,
+            "{}",
+            max_diff(&whole, &want)
+        );
+        let close = one
+            .iter()
+            .zip(&whole)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
+        assert!(close < 1e-6, "one pass vs prepared guide: {close}");
+
+        let (sparse, bbox, boxed) = sparse_box(&p, w, h, r, [10, 15, 16, 52]);
+        let full = guided_ref(&g, 3, &sparse, w, h, r, eps);
+        let mut scratch = FilterScratch::default();
+        // Same box width, other columns and rows: nothing of it may leak into the next call.
+        let (_, other, other_p) = sparse_box(&p, w, h, r, [17, 0, 23, 5]);
+        assert_eq!(other[2] - other[0], bbox[2] - bbox[0]);
+        let _ = guide.filter_box_with(&other_p, other, &mut scratch);
+        let q = guide.filter_box_with(&boxed, bbox, &mut scratch);
+        assert_eq!(q, guide.filter_box(&boxed, bbox));
+        assert_box_matches(&q, bbox, &full, w, h);
+    }
+
+    /// Byte-identical colour-filter output on 1 and 3 threads (the strips of rows depend on
+    /// the image alone), for the one-pass filter, the prepared guide's statistics and whole
+    /// image (large enough to be filtered in parallel) and a box.
+    #[test]
+    fn color_filter_is_identical_at_any_thread_count() {
+        let (w, h, r, eps) = (260, 300, 4, 1e-7);
+        assert!(w * h >= 1 << 16 && h >= 4 * strip_rows(h, r));
+        // Bands of rows alternate between a wide-ranged guide (squared noise: sums of its
+        // products round) and a nearly flat one, where the small `Σ_k + εU` magnifies what
+        // the running column sums carried over from the band above: with strips that
+        // depended on the thread count, thousands of outputs would differ.
+        let g: Vec<f32> = noise(3 * w * h, 8)
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                if (i / (3 * w)) % 30 < 12 {
+                    v * v
+                } else {
+                    0.3 + 1e-3 * v
+                }
+            })
+            .collect();
+        let p = noise(w * h, 9);
+        let (_, bbox, boxed) = sparse_box(&p, w, h, r, [20, 30, 200, 280]);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let guide = ColorGuide::new(&g, w, h, r, eps);
+                let stats: Vec<u32> = guide.stats.iter().flatten().map(|v| v.to_bits()).collect();
+                let bits = |v: Vec<f32>| -> Vec<u32> { v.iter().map(|x| x.to_bits()).collect() };
+                (
+                    bits(guided_filter_color(&g, &p, w, h, r, eps)),
+                    stats,
+                    bits(guide.filter(&p)),
+                    bits(guide.filter_box(&boxed, bbox)),
+                )
+            })
+        };
+        let (one, three) = (run(1), run(3));
+        assert!(one.0 == three.0, "one-pass filter");
+        assert!(one.1 == three.1, "guide statistics");
+        assert!(one.2 == three.2, "prepared guide, whole image");
+        assert!(one.3 == three.3, "prepared guide, box");
     }
 }

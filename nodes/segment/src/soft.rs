@@ -2,7 +2,7 @@
 //! by the guided filter with the painting as colour guide, is the stroke's soft opacity
 //! `q = W(I) p`.
 
-use crate::guided::ColorGuide;
+use crate::guided::{ColorGuide, FilterScratch};
 use crate::trapped_ball::SegmentError;
 use rayon::prelude::*;
 use relievo_nodes_image::srgb::oetf;
@@ -158,9 +158,11 @@ pub fn soft_segment(
         .collect();
     let guide = ColorGuide::new(&rgb, w, h, p.radius, p.eps);
     let grow = 2 * p.radius;
+    // Regions are many and mostly small: each rayon job reuses one filter scratch (its rows
+    // of running sums) across its regions; the result does not depend on it.
     let strokes: Vec<Stroke> = ids
         .par_iter()
-        .map(|&l| {
+        .map_init(FilterScratch::default, |scratch, &l| {
             let s = stats[l as usize];
             let [rx0, ry0, rx1, ry1] = s.bbox;
             let bx = [
@@ -174,7 +176,7 @@ pub fn soft_segment(
                 .flat_map(|y| (bx[0]..bx[2]).map(move |x| y * w + x))
                 .map(|i| if labels[i] == l { 1.0 } else { 0.0 })
                 .collect();
-            let q = guide.filter_box(&mask, bx);
+            let q = guide.filter_box_with(&mask, bx, scratch);
             let alpha: Vec<f32> = q
                 .iter()
                 .map(|&v| {
