@@ -1,10 +1,11 @@
 //! DStroke on `relievo synth` samples, scored against their ground truth.
 //!
-//! `cargo run --release --example dstroke_eval -- DIR [truth | bundled | WEIGHTS.bpk] [N]`
+//! `cargo run --release --example dstroke_eval -- DIR [truth | thin | bundled | WEIGHTS.bpk] [N]`
 //!
 //! For each of the first `N` sample folders of `DIR` (all by default): the stroke edge map
-//! (`truth`: the sample's own `edges.png`, the upper bound of the segmentation; `bundled`:
-//! the shipped edge net; or a weights file) → `segment.trapped_ball` → `segment.soft_guided`
+//! (`truth`: the sample's own `edges.png`, the upper bound of the segmentation; `thin`: the
+//! true label map's boundaries, one pixel wide on one side only, the thinnest exact edge map;
+//! `bundled`: the shipped edge net; or a weights file) → `segment.trapped_ball` → `segment.soft_guided`
 //! (default parameters) → metrics against the sample's true strokes. Prints one line per
 //! sample and the means, then two diagnostics over all samples:
 //!
@@ -28,12 +29,12 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dir = PathBuf::from(
         args.get(1)
-            .expect("usage: dstroke_eval DIR [truth|bundled|W.bpk] [N]"),
+            .expect("usage: dstroke_eval DIR [truth|thin|bundled|W.bpk] [N]"),
     );
     let source = args.get(2).map_or("bundled", String::as_str);
     let limit: usize = args.get(3).map_or(usize::MAX, |s| s.parse().expect("N"));
     let net = match source {
-        "truth" => None,
+        "truth" | "thin" => None,
         "bundled" => Some(relievo_nodes_edgenet::nodes::bundled().expect("bundled weights")),
         path => Some(&*Box::leak(Box::new(
             relievo_nodes_edgenet::nodes::load_weights(path.as_ref()).expect("weights"),
@@ -92,7 +93,11 @@ fn main() {
                 Image::from_vec(w, h, 1, p).expect("edges")
             }
         };
-        let mask = edge_mask(&edges, threshold);
+        let mask = if source == "thin" {
+            one_sided_boundaries(&truth.labels, w, h)
+        } else {
+            edge_mask(&edges, threshold)
+        };
         let labels = trapped_ball(&mask, w, h, &tb).expect("trapped ball");
         let pred = soft_segment(&painting, &labels, &SoftParams::default()).expect("soft");
         let m = relievo_nodes_metrics::evaluate(&pred, &truth).expect("metrics");
@@ -150,6 +155,17 @@ fn main() {
         ceil_miou / n,
         ceil_f1 / n
     );
+}
+
+/// The thinnest exact edge map: a pixel is an edge when its label differs from its right or
+/// lower neighbour's, so each boundary is marked on one side only, one pixel wide.
+fn one_sided_boundaries(labels: &[u32], w: usize, h: usize) -> Vec<bool> {
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            (x + 1 < w && labels[i + 1] != labels[i]) || (y + 1 < h && labels[i + w] != labels[i])
+        })
+        .collect()
 }
 
 /// `(visible area, best IoU)` of every true stroke with a visible pixel.
