@@ -27,6 +27,7 @@
 //! in layer order (background first), [`Palette::linear`] in linear light.
 
 mod colors;
+mod flat;
 mod geom;
 mod hull;
 pub mod nodes;
@@ -34,6 +35,7 @@ mod palette;
 mod simplify;
 
 pub use colors::{ColorSet, srgb_code};
+pub use flat::flat_candidates;
 pub use hull::Hull;
 pub use nodes::register;
 pub use nodes::swatch;
@@ -91,6 +93,11 @@ pub struct HullParams {
     pub size: PaletteSize,
     /// `Auto` mode only: the most colours it may return.
     pub auto_max: u32,
+    /// `Auto` mode only: also try palettes of one colour, two (the extremes along the colours'
+    /// principal axis) and flat polygons (the colours projected on their principal plane), and
+    /// take the smallest within `rms`: a painting in one ink on paper has two colours although
+    /// its noisy pixels span 3-D (Tan et al. stop at a tetrahedron).
+    pub flat: bool,
     /// Layer order: `Auto` (background nearest the most common colour, then by decreasing
     /// luminance), `LightFirst`, `DarkFirst` or `Given([(r, g, b), ..])` (sRGB 0–255).
     pub order: LayerOrder,
@@ -111,6 +118,7 @@ impl Default for HullParams {
         HullParams {
             size: PaletteSize::default(),
             auto_max: 12,
+            flat: true,
             order: LayerOrder::Auto,
             objective: Objective::Distance,
             clip: true,
@@ -237,6 +245,22 @@ pub fn simplified_hull(
                 best = simplify(&best, params.auto_max as usize, params.objective, |_| {
                     ControlFlow::Continue(())
                 });
+            }
+            // Nearly flat colour sets (ink on paper): fewer colours than the hull's dimension
+            // allows, when they leave the pixels within `rms` too.
+            if params.flat {
+                for cand in flat::flat_candidates(colors) {
+                    if cand.vertices().len() >= best.vertices().len() {
+                        break;
+                    }
+                    let err = cand
+                        .clipped()
+                        .map_or(f64::INFINITY, |c| colors.rms_outside(&c));
+                    if err <= rms {
+                        best = cand;
+                        break;
+                    }
+                }
             }
             Ok(best)
         }

@@ -1,6 +1,7 @@
 //! From per-layer regions to the stroke set (thesis §4.2: each MSER region of a layer's opacity
 //! is a brush stroke of that layer's colour).
 
+use crate::extent::{ExtentParams, LayerStroke, grow_to_extent, with_lines};
 use crate::regions::{NO_LAYER, Regions};
 use relievo_types::{Image, Stroke, StrokeSet};
 
@@ -57,30 +58,8 @@ pub fn collect(
     p: &CollectParams,
 ) -> Result<StrokeSet, CollectError> {
     let (w, h) = (regions.width as usize, regions.height as usize);
-    if (painting.width(), painting.height()) != (w, h) {
-        return Err(CollectError::Shape(format!(
-            "the regions are {w}x{h} but the painting is {}x{}",
-            painting.width(),
-            painting.height()
-        )));
-    }
+    let mut by_layer = check_regions(regions, palette.len(), painting)?;
     let n = w * h;
-    let mut by_layer: Vec<Vec<usize>> = vec![Vec::new(); palette.len()];
-    for (i, r) in regions.regions.iter().enumerate() {
-        if r.layer == NO_LAYER || r.layer as usize >= palette.len() {
-            return Err(CollectError::Shape(format!(
-                "region {i} names layer {} but there are {} layers",
-                r.layer,
-                palette.len()
-            )));
-        }
-        if r.pixels.iter().any(|&q| q as usize >= n) {
-            return Err(CollectError::Shape(format!(
-                "region {i} has a pixel outside the image"
-            )));
-        }
-        by_layer[r.layer as usize].push(i);
-    }
     let mut strokes = Vec::new();
     let mut labels = vec![0u32; n];
     let mut owner = vec![u32::MAX; n];
@@ -116,30 +95,13 @@ pub fn collect(
                 continue;
             }
             let id = strokes.len() as u32 + 1;
-            let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
             for &q in &own {
                 owner[q] = stamp;
                 labels[q] = id;
-                let (x, y) = (q % w, q / w);
-                x0 = x0.min(x);
-                y0 = y0.min(y);
-                x1 = x1.max(x + 1);
-                y1 = y1.max(y + 1);
             }
-            let bw = x1 - x0;
-            let mut a = vec![0.0f32; bw * (y1 - y0)];
-            for &q in &own {
-                let (x, y) = (q % w, q / w);
-                a[(y - y0) * bw + (x - x0)] = alpha(layer, q).clamp(0.0, 1.0);
-            }
-            let c = palette[layer].map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
-            strokes.push(Stroke {
-                id,
-                layer: layer as u32,
-                color: c,
-                bbox: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
-                alpha: a,
-            });
+            strokes.push(make_stroke(id, layer, palette[layer], &own, w, |q| {
+                alpha(layer, q)
+            }));
         }
     }
     let set = StrokeSet {
@@ -152,6 +114,147 @@ pub fn collect(
     set.validate()
         .map_err(|e| CollectError::Shape(e.to_string()))?;
     Ok(set)
+}
+
+/// A stroke of `layer` over `pixels` (any order), its soft alpha `alpha(q)` on them and 0
+/// elsewhere in its bounding box.
+fn make_stroke(
+    id: u32,
+    layer: usize,
+    color: [f32; 3],
+    pixels: &[usize],
+    w: usize,
+    alpha: impl Fn(usize) -> f32,
+) -> Stroke {
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+    for &q in pixels {
+        let (x, y) = (q % w, q / w);
+        x0 = x0.min(x);
+        y0 = y0.min(y);
+        x1 = x1.max(x + 1);
+        y1 = y1.max(y + 1);
+    }
+    let bw = x1 - x0;
+    let mut a = vec![0.0f32; bw * (y1 - y0)];
+    for &q in pixels {
+        let (x, y) = (q % w, q / w);
+        a[(y - y0) * bw + (x - x0)] = alpha(q).clamp(0.0, 1.0);
+    }
+    Stroke {
+        id,
+        layer: layer as u32,
+        color: color.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8),
+        bbox: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
+        alpha: a,
+    }
+}
+
+/// Parameters of [`collect_grown`], in pixels (the node scales them with the painting).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GrownParams {
+    /// The extent: level τ, soft rim level and reach.
+    pub extent: ExtentParams,
+    /// Strokes with fewer pixels above τ are dropped.
+    pub min_area: usize,
+    /// Strokes with more pixels above τ than this are dropped: a "stroke" covering most of the
+    /// painting is a layer of paper or ground, not a brush stroke.
+    pub max_area: usize,
+}
+
+/// Turns the seed regions of every layer into whole strokes ([`crate::extent`]): per layer
+/// `i ≥ 1`, its seeds are grown over the layer's extent (`α_i > τ`) by the watershed of
+/// [`grow_to_extent`] (flooded in the order of `α_i` with the coherent `lines` at the layer's
+/// minimum, Eq. 4.10, when given), extent components without a seed become strokes of their
+/// own, and each stroke takes its soft rim. The background layer (0) is never a stroke.
+///
+/// A stroke's soft alpha is its layer's opacity on its pixels and rim; its hard mask (label) is
+/// its pixels above τ, upper layers over lower ones. Strokes are ordered by layer, then by
+/// seed order, and numbered from 1.
+///
+/// # Errors
+/// [`CollectError`] when sizes disagree or a region names a layer that does not exist.
+pub fn collect_grown(
+    regions: &Regions,
+    palette: &[[f32; 3]],
+    alpha: impl Fn(usize, usize) -> f32,
+    lines: Option<&[bool]>,
+    painting: &Image,
+    p: &GrownParams,
+) -> Result<StrokeSet, CollectError> {
+    let (w, h) = (regions.width as usize, regions.height as usize);
+    let by_layer = check_regions(regions, palette.len(), painting)?;
+    let n = w * h;
+    if lines.is_some_and(|l| l.len() != n) {
+        return Err(CollectError::Shape(format!(
+            "the coherent lines do not have the {w}x{h} pixels of the regions"
+        )));
+    }
+    let mut strokes = Vec::new();
+    let mut labels = vec![0u32; n];
+    for (layer, idx) in by_layer.iter().enumerate().skip(1) {
+        let a: Vec<f32> = (0..n).map(|q| alpha(layer, q)).collect();
+        let flood = with_lines(&a, lines);
+        let seeds: Vec<Vec<u32>> = idx
+            .iter()
+            .map(|&i| regions.regions[i].pixels.clone())
+            .collect();
+        let found: Vec<LayerStroke> = grow_to_extent(&a, &flood, &seeds, w, h, &p.extent);
+        for s in found {
+            if s.hard.len() < p.min_area.max(1) || s.hard.len() > p.max_area {
+                continue;
+            }
+            let id = strokes.len() as u32 + 1;
+            for &q in &s.hard {
+                labels[q as usize] = id;
+            }
+            let mut px: Vec<usize> = s.hard.iter().chain(&s.rim).map(|&q| q as usize).collect();
+            px.sort_unstable();
+            strokes.push(make_stroke(id, layer, palette[layer], &px, w, |q| a[q]));
+        }
+    }
+    let set = StrokeSet {
+        width: w as u32,
+        height: h as u32,
+        strokes,
+        labels,
+        painting: painting.clone(),
+    };
+    set.validate()
+        .map_err(|e| CollectError::Shape(e.to_string()))?;
+    Ok(set)
+}
+
+/// Checks sizes and layer indices; returns the region indices of each layer.
+fn check_regions(
+    regions: &Regions,
+    layers: usize,
+    painting: &Image,
+) -> Result<Vec<Vec<usize>>, CollectError> {
+    let (w, h) = (regions.width as usize, regions.height as usize);
+    if (painting.width(), painting.height()) != (w, h) {
+        return Err(CollectError::Shape(format!(
+            "the regions are {w}x{h} but the painting is {}x{}",
+            painting.width(),
+            painting.height()
+        )));
+    }
+    let n = w * h;
+    let mut by_layer: Vec<Vec<usize>> = vec![Vec::new(); layers];
+    for (i, r) in regions.regions.iter().enumerate() {
+        if r.layer == NO_LAYER || r.layer as usize >= layers {
+            return Err(CollectError::Shape(format!(
+                "region {i} names layer {} but there are {layers} layers",
+                r.layer,
+            )));
+        }
+        if r.pixels.iter().any(|&q| q as usize >= n) {
+            return Err(CollectError::Shape(format!(
+                "region {i} has a pixel outside the image"
+            )));
+        }
+        by_layer[r.layer as usize].push(i);
+    }
+    Ok(by_layer)
 }
 
 #[cfg(test)]

@@ -5,6 +5,9 @@
 //! [`overlay`] for the human-readable `overlay.png`.
 
 pub mod collect;
+pub mod crossing;
+pub mod extent;
+pub mod fixtures;
 pub mod folder;
 pub mod mser;
 pub mod mser_coherent;
@@ -13,7 +16,8 @@ pub mod nodes_lstroke;
 pub mod overlay;
 pub mod regions;
 
-pub use collect::{CollectError, CollectParams, collect};
+pub use collect::{CollectError, CollectParams, GrownParams, collect, collect_grown};
+pub use extent::{ExtentParams, LayerStroke, SeedParams, grow_to_extent, persistence_seeds, with_lines};
 pub use folder::{
     LABELS_FILE, MANIFEST_FILE, MAX_STROKE_ID, OVERLAY_FILE, PAINTING_FILE, StrokesIoError,
     encode_folder, folder_files, load_folder, save_folder, save_folder_fs, stroke_file_name,

@@ -2,8 +2,9 @@
 //! `strokes.collect`. Thin adapters over [`crate::mser`], [`crate::mser_coherent`] and
 //! [`crate::collect`].
 
-use crate::collect::{CollectParams, collect};
-use crate::mser::{MserParams, Polarity, mser};
+use crate::collect::{CollectParams, GrownParams, collect, collect_grown};
+use crate::extent::{ExtentParams, SeedParams, persistence_seeds, with_lines};
+use crate::mser::{MserParams, Polarity, Region, mser};
 use crate::mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
 use crate::overlay::overlay_color;
 use crate::regions::{NO_LAYER, Regions};
@@ -153,21 +154,49 @@ pub enum Coverage {
     AsPrinted,
 }
 
+/// Which extremal regions of a layer's opacity `strokes.mser_coherent` keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum Select {
+    /// Split the layer where its strokes meet: flood the opacity from its maxima down to
+    /// `extent` and keep two components apart wherever both are at least `seed_area` large
+    /// and rise at least `persistence` above the valley between them (their dynamics); each
+    /// kept component is a seed for `strokes.collect` to grow to the stroke's extent. Not in
+    /// the thesis: its stable regions are stroke cores and slivers (see the crate docs).
+    #[default]
+    Valleys,
+    /// The thesis's selection (§4.2.2): the maximally stable regions by Eq. 4.11's γ, with
+    /// `delta`, `min_area`, `max_area`, `max_variation`, `background` and `coverage`.
+    Stable,
+}
+
 /// Parameters of `strokes.mser_coherent`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct MserCoherentParams {
-    /// Δ in opacity levels of 1/255.
+    /// Which regions are kept: `Valleys` (seeds split at opacity valleys and coherent lines,
+    /// the default) or `Stable` (the thesis's Eq. 4.11 maximally stable regions).
+    pub select: Select,
+    /// `Valleys`: the least depth, in opacity, of the valley between two strokes of one layer.
+    pub persistence: f32,
+    /// `Valleys`: the least size of a seed, as a fraction of the painting's pixels.
+    pub seed_area: f64,
+    /// `Valleys`: the extent level τ: only opacities above it take part (a stroke's pixel set
+    /// is `α > τ`).
+    pub extent: f32,
+    /// `Valleys`: set the coherent-line pixels to the layer's smallest opacity first (Eq. 4.10),
+    /// so a line closing off part of a layer splits it.
+    pub lines_at_minimum: bool,
+    /// `Stable`: Δ in opacity levels of 1/255.
     pub delta: u32,
-    /// Smallest region, pixels.
+    /// `Stable`: smallest region, pixels.
     pub min_area: u32,
-    /// Largest region, pixels.
+    /// `Stable`: largest region, pixels.
     pub max_area: u32,
-    /// Largest accepted γ of Eq. 4.11.
+    /// `Stable`: largest accepted γ of Eq. 4.11.
     pub max_variation: f64,
-    /// Regions whose threshold opacity is at most this are background and dropped.
+    /// `Stable`: regions whose threshold opacity is at most this are background and dropped.
     pub background: f32,
-    /// Form of Eq. 4.11's coverage term.
+    /// `Stable`: form of Eq. 4.11's coverage term.
     pub coverage: Coverage,
 }
 
@@ -175,6 +204,11 @@ impl Default for MserCoherentParams {
     fn default() -> Self {
         let p = CoherentMserParams::default();
         MserCoherentParams {
+            select: Select::Valleys,
+            persistence: 0.15,
+            seed_area: 2e-4,
+            extent: 0.5,
+            lines_at_minimum: true,
             delta: p.delta,
             min_area: p.min_area,
             max_area: p.max_area,
@@ -189,11 +223,15 @@ impl Default for MserCoherentParams {
 pub struct MserCoherent;
 impl Node for MserCoherent {
     const KIND: &'static str = "strokes.mser_coherent";
-    const VERSION: u32 = 1;
-    const DOC: &'static str = "The thesis's modified MSER (§4.2.2) on every non-background layer's \
-        opacity: coherent-line pixels set to the layer's smallest opacity (Eq. 4.10), stability γ \
-        of Eq. 4.11 with the coherent-line change and boundary-coverage terms, near-zero-opacity \
-        (background) regions dropped. Each region carries its layer index.";
+    const VERSION: u32 = 2;
+    const DOC: &'static str = "Extremal regions of every non-background layer's opacity, the \
+        coherent-line pixels set to the layer's smallest opacity (Eq. 4.10). `select: Valleys` \
+        (default): the component tree is cut wherever two parts of a layer rise `persistence` \
+        above the valley between them, or a coherent line closes one off, giving one seed per \
+        stroke for strokes.collect to grow to the stroke's extent. `select: Stable`: the \
+        thesis's modified MSER (§4.2.2), stability γ of Eq. 4.11 with the coherent-line change \
+        and boundary-coverage terms, near-zero-opacity regions dropped. Each region carries \
+        its layer index.";
     type Params = MserCoherentParams;
     fn ports(p: &mut Ports) {
         p.input::<LayerStack>("layers", "the layers (layers.solve or layers.grow_palette)")
@@ -233,6 +271,16 @@ impl Node for MserCoherent {
                 Coverage::AsPrinted => CoverageTerm::AsPrinted,
             },
         };
+        if params.select == Select::Valleys {
+            check_unit("persistence", f64::from(params.persistence))?;
+            check_unit("seed_area", params.seed_area)?;
+            check_unit("extent", f64::from(params.extent))?;
+        }
+        let seed = SeedParams {
+            extent: params.extent,
+            persistence: params.persistence,
+            seed_area: area_px(params.seed_area, w * h),
+        };
         let mut all = Regions {
             width: w as u32,
             height: h as u32,
@@ -240,8 +288,23 @@ impl Node for MserCoherent {
         };
         for layer in 1..stack.len() {
             let opacity = stack.alpha(layer);
-            let found = mser_coherent(&opacity, &mask, w, h, &p)
-                .map_err(|e| NodeError::msg(format!("layer {layer}: {e}")))?;
+            let found = match params.select {
+                Select::Stable => mser_coherent(&opacity, &mask, w, h, &p)
+                    .map_err(|e| NodeError::msg(format!("layer {layer}: {e}")))?,
+                Select::Valleys => {
+                    let lines = params.lines_at_minimum.then_some(&mask[..]);
+                    let flood = with_lines(&opacity, lines);
+                    persistence_seeds(&flood, w, h, &seed)
+                        .into_iter()
+                        .map(|pixels| Region {
+                            pixels,
+                            level: 0,
+                            variation: 0.0,
+                            bright: true,
+                        })
+                        .collect()
+                }
+            };
             all.regions
                 .extend(Regions::from_regions(w as u32, h as u32, layer as u32, found).regions);
         }
@@ -260,14 +323,54 @@ impl Node for MserCoherent {
     }
 }
 
+/// A fraction of `total` pixels, rounded, at least 1.
+fn area_px(fraction: f64, total: usize) -> usize {
+    ((fraction * total as f64).round() as usize).max(1)
+}
+
+fn check_unit(name: &str, v: f64) -> Result<(), NodeError> {
+    if v.is_finite() && (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(NodeError::msg(format!("`{name}` must be in [0, 1], not {v}")))
+    }
+}
+
+/// How `strokes.collect` turns regions into strokes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum CollectMode {
+    /// Each region is a seed grown over its layer's extent (`α > level`) by a watershed; parts
+    /// of the extent no seed reaches are strokes too; each stroke takes its soft rim. A
+    /// stroke's pixel set reaches its boundary.
+    #[default]
+    Grow,
+    /// The thesis's: each region as found is a stroke, nested regions of a layer resolved by
+    /// `max_overlap` (most stable first), `min_area` pixels at least.
+    AsFound,
+}
+
 /// Parameters of `strokes.collect`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CollectNodeParams {
-    /// A region is dropped when more than this fraction of it already belongs to a kept stroke
-    /// of its layer (nested MSER regions: the most stable is kept).
+    /// `Grow` (default: seeds grown to the stroke's extent) or `AsFound` (regions as they are).
+    pub mode: CollectMode,
+    /// `Grow`: the extent level τ; a stroke's pixels are where its layer's opacity exceeds it.
+    pub level: f32,
+    /// `Grow`: the soft rim reaches down to this opacity (`≥ level`: no rim).
+    pub soft: f32,
+    /// `Grow`: how far the soft rim reaches beyond the extent, as a fraction of the painting's
+    /// longer side.
+    pub rim: f64,
+    /// `Grow`: strokes smaller than this fraction of the painting's pixels are dropped.
+    pub min_stroke: f64,
+    /// `Grow`: strokes larger than this fraction of the painting's pixels are dropped (a layer
+    /// of ground or paper, not a brush stroke).
+    pub max_stroke: f64,
+    /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
+    /// kept stroke of its layer (nested MSER regions: the most stable is kept).
     pub max_overlap: f64,
-    /// Strokes smaller than this many pixels are dropped.
+    /// `AsFound`: strokes smaller than this many pixels are dropped.
     pub min_area: usize,
 }
 
@@ -275,6 +378,12 @@ impl Default for CollectNodeParams {
     fn default() -> Self {
         let p = CollectParams::default();
         CollectNodeParams {
+            mode: CollectMode::Grow,
+            level: 0.5,
+            soft: 0.1,
+            rim: 0.01,
+            min_stroke: 3e-4,
+            max_stroke: 0.5,
             max_overlap: p.max_overlap,
             min_area: p.min_area,
         }
@@ -285,11 +394,15 @@ impl Default for CollectNodeParams {
 pub struct Collect;
 impl Node for Collect {
     const KIND: &'static str = "strokes.collect";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Turns the regions of every layer into the stroke set: per stroke an \
         id, its layer, the layer's palette colour, bounding box, soft alpha (the layer's opacity \
-        on the stroke) and hard mask (the label map; upper layers over lower ones). Save it with \
-        strokes.save.";
+        on the stroke) and hard mask (the label map; upper layers over lower ones). `mode: Grow` \
+        (default) grows each region over its layer's extent (opacity above `level`) by a \
+        watershed in the order of the opacity (coherent lines, when given, at the layer's \
+        minimum: boundaries settle on them), makes strokes of the parts no region reaches and \
+        adds each stroke's soft rim; `AsFound` keeps the regions as they are (the thesis). Save \
+        it with strokes.save.";
     type Params = CollectNodeParams;
     fn ports(p: &mut Ports) {
         p.input::<LayerStack>("layers", "the layers the regions came from")
@@ -298,12 +411,17 @@ impl Node for Collect {
                 "regions with layer indices (strokes.mser_coherent)",
             )
             .input::<Image>("painting", "the painting, the layers' size")
+            .optional_input::<Image>(
+                "lines",
+                "coherent lines (flow.coherent_lines): `Grow` settles boundaries on them",
+            )
             .output::<StrokeSet>("strokes", "the stroke set");
     }
     fn run(params: &CollectNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let stack = io.input::<LayerStack>("layers")?;
         let regions = io.input::<Regions>("regions")?;
         let painting = io.input::<Image>("painting")?;
+        let lines = io.optional_input::<Image>("lines")?;
         if (regions.width as usize, regions.height as usize) != (stack.width, stack.height) {
             return Err(NodeError::msg(format!(
                 "the regions are {}x{} but the layers are {}x{}",
@@ -318,12 +436,49 @@ impl Node for Collect {
                 stack.alphas[q * m + layer - 1]
             }
         };
-        let p = CollectParams {
-            max_overlap: params.max_overlap,
-            min_area: params.min_area,
-        };
-        let set = collect(regions, &stack.palette, alpha, painting, &p)
-            .map_err(|e| NodeError::msg(e.to_string()))?;
+        let set = match params.mode {
+            CollectMode::AsFound => {
+                let p = CollectParams {
+                    max_overlap: params.max_overlap,
+                    min_area: params.min_area,
+                };
+                collect(regions, &stack.palette, alpha, painting, &p)
+            }
+            CollectMode::Grow => {
+                for (name, v) in [
+                    ("level", f64::from(params.level)),
+                    ("soft", f64::from(params.soft)),
+                    ("rim", params.rim),
+                    ("min_stroke", params.min_stroke),
+                    ("max_stroke", params.max_stroke),
+                ] {
+                    check_unit(name, v)?;
+                }
+                let (w, h) = (stack.width, stack.height);
+                let mask = match lines {
+                    Some(l) if (l.width(), l.height()) != (w, h) => {
+                        return Err(NodeError::msg(format!(
+                            "the lines are {}x{} but the layers are {w}x{h}",
+                            l.width(),
+                            l.height()
+                        )));
+                    }
+                    Some(l) => Some(relievo_nodes_flow::lines_mask(l)),
+                    None => None,
+                };
+                let p = GrownParams {
+                    extent: ExtentParams {
+                        extent: params.level,
+                        soft: params.soft,
+                        rim: (params.rim * w.max(h) as f64).round() as usize,
+                    },
+                    min_area: area_px(params.min_stroke, w * h),
+                    max_area: area_px(params.max_stroke, w * h),
+                };
+                collect_grown(regions, &stack.palette, alpha, mask.as_deref(), painting, &p)
+            }
+        }
+        .map_err(|e| NodeError::msg(e.to_string()))?;
         io.set("strokes", set);
         Ok(())
     }
