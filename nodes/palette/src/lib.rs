@@ -62,8 +62,10 @@ pub enum PaletteSize {
 }
 
 impl Default for PaletteSize {
+    /// `Auto(0.01)`: the painting decides how many colours it has (thesis §4.1.1 leaves n to
+    /// the user; a fixed n is wrong for ink on paper and for most paintings).
     fn default() -> Self {
-        PaletteSize::Fixed(6)
+        PaletteSize::Auto(0.01)
     }
 }
 
