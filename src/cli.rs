@@ -46,6 +46,11 @@ pub enum Command {
     /// Train the DStroke edge net (thesis section 5.2, pix2pix) on a `relievo synth` data set:
     /// progress bar with the losses, validation on held-out samples, checkpoints, resume.
     TrainEdges(crate::train_edges::TrainArgs),
+    /// The stroke benchmark: builds paintings with exact per-stroke truth (calligraphy in
+    /// distinct colours and in one ink, painted scenes with a distinct and a similar palette),
+    /// runs graphs on them and prints valid / detection rate, mIoU and F1@0.5 per set and
+    /// graph, with JSON, CSV and contact sheets in the out folder.
+    BenchStrokes(crate::bench_strokes::BenchArgs),
     /// Inspect or trim the cache.
     Cache {
         /// What to do with the cache.
@@ -159,6 +164,7 @@ pub fn main_with(cli: Cli, registry: &Registry) -> i32 {
         Command::Eval(a) => cmd_eval(&a),
         Command::Synth(a) => crate::synth::cmd_synth(&a),
         Command::TrainEdges(a) => crate::train_edges::cmd_train_edges(&a),
+        Command::BenchStrokes(a) => crate::bench_strokes::cmd_bench_strokes(&a, registry),
         Command::Cache { command } => cmd_cache(command),
     }
 }
@@ -170,7 +176,7 @@ fn graph_dir(graph: &Path) -> PathBuf {
     }
 }
 
-fn default_cache(graph: &Path) -> PathBuf {
+pub(crate) fn default_cache(graph: &Path) -> PathBuf {
     graph_dir(graph).join(".relievo").join("cache")
 }
 

@@ -4,6 +4,7 @@
 //! The library half exists so that workspace integration tests and benchmarks can build the
 //! same registry and call the same command functions as the binary.
 
+pub mod bench_strokes;
 pub mod cli;
 pub mod eval;
 mod render;
@@ -33,6 +34,7 @@ pub fn registry() -> Registry {
     relievo_nodes_synth::register(&mut r);
     relievo_nodes_segment::register(&mut r);
     relievo_nodes_edgenet::register(&mut r);
+    relievo_nodes_baseline::register(&mut r);
     r
 }
 

@@ -6,7 +6,11 @@
 //! box; the `metrics.strokes` node ([`nodes`]) wraps it.
 
 pub mod nodes;
+pub mod regions;
 pub mod strokes;
 
 pub use nodes::register;
-pub use strokes::{MetricsError, StrokeMetrics, evaluate, intersections};
+pub use regions::{Cover, HARD_ALPHA, Regions};
+pub use strokes::{
+    MetricsError, StrokeMetrics, evaluate, evaluate_matched, evaluate_with, intersections,
+};

@@ -16,6 +16,11 @@ pub fn register(r: &mut Registry) {
 pub struct StrokesParams {
     /// Optional JSON report file, relative to the graph file; empty: write none.
     pub report: String,
+    /// Which pixels make a stroke's region: `Labels` (the label map's visible, disjoint
+    /// regions; the thesis's reading) or `Amodal` (each stroke's own opacity above 0.5,
+    /// hidden parts included, so regions may overlap; label pixels outside the stroke's box
+    /// count too). Stroke benchmarks with amodal truth (`relievo bench-strokes`) use `Amodal`.
+    pub regions: crate::Regions,
 }
 
 /// `metrics.strokes`.
@@ -27,8 +32,9 @@ impl Node for Strokes {
         Valid rate and detection rate (thesis 4.3, 80 % coverage), mean IoU (Eq. 5.6) of each \
         true stroke with its best-matching prediction, pixel accuracy, alpha MSE (Eq. 5.7) of \
         each prediction against its best-matching true stroke, and precision / recall / F1 of \
-        the one-to-one matching at IoU > 0.5. Regions come from the label maps; ids need not \
-        agree. Output: the metrics as pretty JSON, also written to `report` when given.";
+        the one-to-one matching at IoU > 0.5 (greedy by IoU). Regions come from the label maps \
+        (`regions: Labels`) or from each stroke's opacity above 0.5 (`regions: Amodal`); ids \
+        need not agree. Output: the metrics as pretty JSON, also written to `report` when given.";
     type Params = StrokesParams;
     fn ports(p: &mut Ports) {
         p.input::<StrokeSet>("pred", "the predicted (extracted) strokes")
@@ -38,7 +44,7 @@ impl Node for Strokes {
     fn run(params: &StrokesParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let pred = io.input::<StrokeSet>("pred")?;
         let truth = io.input::<StrokeSet>("truth")?;
-        let m = crate::evaluate(pred, truth)?;
+        let m = crate::evaluate_with(pred, truth, params.regions)?;
         let json = serde_json::to_string_pretty(&m).expect("metrics serialise");
         if !params.report.is_empty() {
             let mut bytes = json.clone().into_bytes();
@@ -101,6 +107,7 @@ mod tests {
         inputs.insert("truth", AnyValue::new(one(3)));
         let params = StrokesParams {
             report: "out/metrics.json".to_owned(),
+            ..StrokesParams::default()
         };
         let mut io = Io::new("m", &inputs, &kind.outputs, &env);
         Strokes::run(&params, &mut io).unwrap();

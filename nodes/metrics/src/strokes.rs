@@ -2,9 +2,11 @@
 //!
 //! # Regions
 //!
-//! A stroke's hard region is the set of pixels its set's label map gives its id
-//! (`labels == id`): `B_i` for predicted stroke `i`, `B*_j` for true stroke `j`. Regions of
-//! one set are disjoint. Strokes whose region is empty (fully hidden under later strokes, say)
+//! A stroke's hard region is, by default ([`Regions::Labels`]), the set of pixels its set's
+//! label map gives its id (`labels == id`): `B_i` for predicted stroke `i`, `B*_j` for true
+//! stroke `j`. Regions of one set are then disjoint. [`evaluate_with`] can take the amodal
+//! regions instead ([`Regions::Amodal`]: the stroke's own opacity above 0.5, hidden parts
+//! included), which may overlap. Strokes whose region is empty (fully hidden under later strokes, say)
 //! have no region to compare and are left out of every metric and of the counts
 //! `n` (predicted) and `m` (true). Ids are only names: predicted and true strokes are paired
 //! by their pixels, never by their ids.
@@ -20,6 +22,8 @@ use std::fmt;
 
 use rayon::prelude::*;
 use relievo_types::{Stroke, StrokeSet, StrokeSetError};
+
+use crate::regions::{Cover, Regions};
 use serde::Serialize;
 
 /// Why two stroke sets cannot be compared.
@@ -221,17 +225,18 @@ fn alpha_error(p: &Stroke, t: Option<&Stroke>) -> (f64, u64) {
 
 /// Compares a predicted stroke set with the true one.
 ///
-/// With `B_i` (`i = 1…n`) the predicted and `B*_j` (`j = 1…m`) the true hard regions (see the
-/// [module documentation](self): regions come from the label maps, empty ones are left out)
-/// and `|·|` pixel counts:
+/// Regions come from the label maps ([`Regions::Labels`]); [`evaluate_with`] takes the
+/// amodal regions instead. With `B_i` (`i = 1…n`) the predicted and `B*_j` (`j = 1…m`) the
+/// true hard regions (see the [module documentation](self): empty ones are left out) and
+/// `|·|` pixel counts:
 ///
 /// - **Valid rate and detection rate** — exactly as thesis §4.3 (Fu 2019, after Li et al.):
 ///   `C_ij = 1` when `|B_i ∩ B*_j| / |B_i| > 80 %` (`B_i` is *validly covered* by `B*_j`),
 ///   else 0. `B_i` is *valid* when `C_i· = Σ_j C_ij = 1`; `B*_j` is *detected*
 ///   (`D_·j = 1`) when `C_·j = Σ_i C_ij ≥ 1`. Valid rate `= Σ_i C_i· / n`, detection rate
-///   `= Σ_j D_·j / m`. True regions are disjoint, so a predicted region can be more than 80 %
-///   inside at most one of them and `C_i·` is 0 or 1. The threshold is tested exactly
-///   (`5 |B_i ∩ B*_j| > 4 |B_i|`).
+///   `= Σ_j D_·j / m`. With label-map regions the true regions are disjoint, so `C_i·` is 0
+///   or 1; with amodal ones a predicted region inside the overlap of two true strokes has
+///   `C_i· = 2` and is not valid. The threshold is tested exactly (`5 |B_i ∩ B*_j| > 4 |B_i|`).
 /// - **Mean IoU** — Eq. 5.6, `IoU = |Target ∩ Prediction| / |Target ∪ Prediction|`: for each
 ///   true stroke `j`, `IoU_j = max_i |B_i ∩ B*_j| / |B_i ∪ B*_j|` (0 when no predicted region
 ///   meets it); mean IoU `= Σ_j IoU_j / m`. The maximising `i` is `j`'s *best match*
@@ -247,20 +252,51 @@ fn alpha_error(p: &Stroke, t: Option<&Stroke>) -> (f64, u64) {
 ///   0 (the union of their soft supports; pixels where both are 0 add nothing but would dilute
 ///   the mean). Opacities are the soft alphas ([`Stroke::alpha_at`]), not the hard regions.
 ///   Strokes with `N_j = 0` (zero opacity everywhere) are left out of `M`.
-/// - **F1 at IoU 0.5** — a predicted and a true stroke *match* when their IoU is above 0.5
-///   (tested exactly: `3 |B_i ∩ B*_j| > |B_i| + |B*_j|`). Such a match is one-to-one: IoU
-///   above 0.5 means the intersection holds more than half of each region, and the regions of
-///   one set are disjoint. Precision `= matches / n`, recall `= matches / m`,
+/// - **F1 at IoU 0.5** — a predicted and a true stroke *can match* when their IoU is above
+///   0.5 (tested exactly: `3 |B_i ∩ B*_j| > |B_i| + |B*_j|`). The matching is one-to-one,
+///   greedy by IoU: pairs are taken in order of decreasing IoU (ties: smaller true id, then
+///   smaller predicted id), each skipped when either stroke is already matched. (With
+///   disjoint regions every such pair is one-to-one anyway; overlapping amodal regions can
+///   give a stroke two candidates.) Precision `= matches / n`, recall `= matches / m`,
 ///   F1 `= 2 P R / (P + R)` (0 when `P + R = 0`).
 ///
-/// Ratios with a zero denominator are 0. The label maps are compared in one pass
-/// ([`intersections`]), so the cost is linear in the pixels plus, for the alpha MSE, the
-/// boxes of the predicted strokes and their matches — not in the number of stroke pairs.
+/// Ratios with a zero denominator are 0. The regions are compared in one pass over the
+/// pixels, so the cost is linear in the pixels (times the overlap depth of amodal regions)
+/// plus, for the alpha MSE, the boxes of the predicted strokes and their matches — not in
+/// the number of stroke pairs.
 ///
 /// # Errors
 /// [`MetricsError::SizeMismatch`] when the sets differ in width or height, and
 /// [`MetricsError::Invalid`] when either fails [`StrokeSet::validate`].
 pub fn evaluate(pred: &StrokeSet, truth: &StrokeSet) -> Result<StrokeMetrics, MetricsError> {
+    evaluate_with(pred, truth, Regions::Labels)
+}
+
+/// [`evaluate`] with the regions taken as `regions` says: [`Regions::Labels`] is
+/// [`evaluate`]; [`Regions::Amodal`] compares full strokes, hidden parts included (a stroke's
+/// region is its opacity above 0.5, see [`Regions`]), which is how stroke benchmarks with
+/// amodal truth score.
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn evaluate_with(
+    pred: &StrokeSet,
+    truth: &StrokeSet,
+    regions: Regions,
+) -> Result<StrokeMetrics, MetricsError> {
+    evaluate_matched(pred, truth, regions).map(|(m, _)| m)
+}
+
+/// [`evaluate_with`], also returning the one-to-one matching at IoU > 0.5 behind the F1
+/// score: `(predicted id, true id)` pairs, in the order they were taken (decreasing IoU).
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn evaluate_matched(
+    pred: &StrokeSet,
+    truth: &StrokeSet,
+    regions: Regions,
+) -> Result<(StrokeMetrics, Vec<(u32, u32)>), MetricsError> {
     if (pred.width, pred.height) != (truth.width, truth.height) {
         return Err(MetricsError::SizeMismatch {
             pred_width: pred.width,
@@ -278,46 +314,34 @@ pub fn evaluate(pred: &StrokeSet, truth: &StrokeSet) -> Result<StrokeMetrics, Me
         source,
     })?;
 
-    let table = intersections(&pred.labels, &truth.labels);
-    let mut pred_area: HashMap<u32, u64> = HashMap::new();
-    let mut true_area: HashMap<u32, u64> = HashMap::new();
-    for (&(p, t), &c) in &table {
-        if p != 0 {
-            *pred_area.entry(p).or_insert(0) += c;
-        }
-        if t != 0 {
-            *true_area.entry(t).or_insert(0) += c;
-        }
-    }
+    let Overlaps {
+        table,
+        pred_area,
+        true_area,
+    } = overlaps(&Cover::of(pred, regions), &Cover::of(truth, regions));
     let (n, m) = (pred_area.len(), true_area.len());
 
-    let mut valid = 0usize;
+    let mut inside: HashMap<u32, usize> = HashMap::new();
     let mut detected: HashSet<u32> = HashSet::new();
-    let mut matches = 0usize;
+    let mut candidates: Vec<(Best, u32)> = Vec::new();
     let mut best_for_true: HashMap<u32, Best> = HashMap::new();
     let mut best_for_pred: HashMap<u32, Best> = HashMap::new();
     for (&(p, t), &c) in &table {
-        if p == 0 || t == 0 {
-            continue;
-        }
         let (ap, at) = (pred_area[&p], true_area[&t]);
         if 5 * u128::from(c) > 4 * u128::from(ap) {
-            valid += 1;
+            *inside.entry(p).or_insert(0) += 1;
             detected.insert(t);
         }
-        if 3 * u128::from(c) > u128::from(ap) + u128::from(at) {
-            matches += 1;
-        }
         let union = ap + at - c;
-        offer(
-            &mut best_for_true,
-            t,
-            Best {
-                id: p,
-                inter: c,
-                union,
-            },
-        );
+        let pair = Best {
+            id: p,
+            inter: c,
+            union,
+        };
+        if 3 * u128::from(c) > u128::from(ap) + u128::from(at) {
+            candidates.push((pair, t));
+        }
+        offer(&mut best_for_true, t, pair);
         offer(
             &mut best_for_pred,
             p,
@@ -328,6 +352,9 @@ pub fn evaluate(pred: &StrokeSet, truth: &StrokeSet) -> Result<StrokeMetrics, Me
             },
         );
     }
+    let valid = inside.values().filter(|&&k| k == 1).count();
+    let pairs = greedy_matches(candidates);
+    let matches = pairs.len();
 
     let iou_sum: f64 = best_for_true.values().map(|b| b.iou()).sum();
     let hit: u64 = best_for_true.values().map(|b| b.inter).sum();
@@ -351,7 +378,7 @@ pub fn evaluate(pred: &StrokeSet, truth: &StrokeSet) -> Result<StrokeMetrics, Me
 
     let precision = ratio(matches as f64, n as f64);
     let recall = ratio(matches as f64, m as f64);
-    Ok(StrokeMetrics {
+    let metrics = StrokeMetrics {
         valid_rate: ratio(valid as f64, n as f64),
         detection_rate: ratio(detected.len() as f64, m as f64),
         mean_iou: ratio(iou_sum, m as f64),
@@ -362,7 +389,79 @@ pub fn evaluate(pred: &StrokeSet, truth: &StrokeSet) -> Result<StrokeMetrics, Me
         recall_at_05: recall,
         n_pred: n,
         n_true: m,
-    })
+    };
+    Ok((metrics, pairs))
+}
+
+/// Pairwise overlaps of two sets' regions: `table[(p, t)] = |B_p ∩ B*_t|` for every pair that
+/// shares a pixel, and each non-empty region's area.
+struct Overlaps {
+    table: HashMap<(u32, u32), u64>,
+    pred_area: HashMap<u32, u64>,
+    true_area: HashMap<u32, u64>,
+}
+
+fn overlaps(pred: &Cover, truth: &Cover) -> Overlaps {
+    assert_eq!(pred.len(), truth.len(), "covers of different sizes");
+    let empty = || Overlaps {
+        table: HashMap::new(),
+        pred_area: HashMap::new(),
+        true_area: HashMap::new(),
+    };
+    let add = |map: &mut HashMap<u32, u64>, k: u32, n: u64| *map.entry(k).or_insert(0) += n;
+    (0..pred.len())
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .fold(empty, |mut o, i| {
+            let (ps, ts) = (pred.at(i), truth.at(i));
+            for &p in ps {
+                add(&mut o.pred_area, p, 1);
+                for &t in ts {
+                    *o.table.entry((p, t)).or_insert(0) += 1;
+                }
+            }
+            for &t in ts {
+                add(&mut o.true_area, t, 1);
+            }
+            o
+        })
+        .reduce(empty, |mut a, b| {
+            for (k, n) in b.table {
+                *a.table.entry(k).or_insert(0) += n;
+            }
+            for (k, n) in b.pred_area {
+                add(&mut a.pred_area, k, n);
+            }
+            for (k, n) in b.true_area {
+                add(&mut a.true_area, k, n);
+            }
+            a
+        })
+}
+
+/// The one-to-one matching that takes candidate pairs `(predicted, true id)` in order of
+/// decreasing IoU (ties: smaller true id, then smaller predicted id), skipping a pair when
+/// either side is already matched: `(predicted id, true id)` pairs.
+fn greedy_matches(mut candidates: Vec<(Best, u32)>) -> Vec<(u32, u32)> {
+    candidates.sort_by(|(a, ta), (b, tb)| {
+        let x = u128::from(a.inter) * u128::from(b.union);
+        let y = u128::from(b.inter) * u128::from(a.union);
+        y.cmp(&x).then(ta.cmp(tb)).then(a.id.cmp(&b.id))
+    });
+    let mut used_pred = HashSet::new();
+    let mut used_true = HashSet::new();
+    candidates
+        .into_iter()
+        .filter(|(p, t)| {
+            if used_pred.contains(&p.id) || used_true.contains(t) {
+                return false;
+            }
+            used_pred.insert(p.id);
+            used_true.insert(*t);
+            true
+        })
+        .map(|(p, t)| (p.id, t))
+        .collect()
 }
 
 #[cfg(test)]
