@@ -125,6 +125,11 @@ pub struct EvalArgs {
     /// Rows in the contact sheet at most.
     #[arg(long, default_value_t = 16)]
     pub sheet_rows: usize,
+    /// Which pixels make a stroke's region: `labels` (the label map's visible regions) or
+    /// `amodal` (each stroke's opacity above 0.5, hidden parts included, as the stroke
+    /// benchmark scores).
+    #[arg(long, default_value = "labels", value_name = "MODE")]
+    pub regions: relievo_nodes_metrics::Regions,
 }
 
 /// `cache` subcommands.
@@ -436,7 +441,7 @@ fn cmd_eval(a: &EvalArgs) -> i32 {
     use crate::eval;
     let run = || -> Result<(), String> {
         let pairs = eval::pairs(&a.pred, &a.truth)?;
-        let (rows, sets) = eval::run(&pairs)?;
+        let (rows, sets) = eval::run(&pairs, a.regions)?;
         if rows.len() == 1 {
             print!("{}", rows[0].metrics);
         } else {

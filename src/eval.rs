@@ -2,7 +2,7 @@
 
 use relievo_nodes_image::io::{EncodeOptions, encode_png};
 use relievo_nodes_image::resize::{Filter, resize};
-use relievo_nodes_metrics::{StrokeMetrics, evaluate};
+use relievo_nodes_metrics::{Regions, StrokeMetrics, evaluate_with};
 use relievo_nodes_strokes::folder::{MANIFEST_FILE, load_folder};
 use relievo_nodes_strokes::overlay::overlay;
 use relievo_types::{Image, StrokeSet};
@@ -55,20 +55,22 @@ pub fn pairs(pred: &Path, truth: &Path) -> Result<Vec<(String, PathBuf, PathBuf)
     Ok(out)
 }
 
-/// Evaluates every pair; returns the rows and the loaded sets (for the contact sheet).
+/// Evaluates every pair (regions as `regions` says); returns the rows and the loaded sets (for the contact sheet).
 ///
 /// # Errors
 /// The first folder that cannot be read or compared, named.
 #[allow(clippy::type_complexity)]
 pub fn run(
     pairs: &[(String, PathBuf, PathBuf)],
+    regions: Regions,
 ) -> Result<(Vec<Row>, Vec<(StrokeSet, StrokeSet)>), String> {
     let mut rows = Vec::new();
     let mut sets = Vec::new();
     for (name, p, t) in pairs {
         let pred = load_folder(p).map_err(|e| format!("{}: {e}", p.display()))?;
         let truth = load_folder(t).map_err(|e| format!("{}: {e}", t.display()))?;
-        let metrics = evaluate(&pred, &truth).map_err(|e| format!("sample `{name}`: {e}"))?;
+        let metrics =
+            evaluate_with(&pred, &truth, regions).map_err(|e| format!("sample `{name}`: {e}"))?;
         rows.push(Row {
             sample: name.clone(),
             metrics,

@@ -12,7 +12,8 @@
 //!   opacity by up to [`InkBrush::bristles`];
 //! - **flying white** (dry brush): towards the stroke's end, where the brush runs dry, the
 //!   streaks whose level is below a dryness that rises along the stroke open into gaps;
-//! - **opacity along the stroke**: a smooth curve through random knots in
+//! - **opacity along the stroke**: a smooth curve through random knots around the stroke's
+//!   base opacity ([`InkBrush::base_opacity`] ± [`InkBrush::opacity_swing`]), within
 //!   [`InkBrush::opacity`] (0.6–1.0).
 //!
 //! All texture is in units of `W`, so the same stroke rendered at twice the size looks the
@@ -24,8 +25,12 @@ use crate::rng::Rng;
 /// Parameters of the brush model (defaults as used by the benchmark).
 #[derive(Clone, Debug, PartialEq)]
 pub struct InkBrush {
-    /// Opacity along the stroke: knots drawn uniformly in `[min, max]`.
+    /// Opacity along the stroke stays in `[min, max]`.
     pub opacity: [f32; 2],
+    /// A stroke's base opacity is drawn uniformly in `[min, max]`…
+    pub base_opacity: [f32; 2],
+    /// … and its knots deviate from it by up to this (then clamped to [`InkBrush::opacity`]).
+    pub opacity_swing: f32,
     /// Number of opacity knots along the stroke.
     pub knots: usize,
     /// Bristle streaks lower the opacity by up to this share.
@@ -47,8 +52,10 @@ impl Default for InkBrush {
     fn default() -> Self {
         InkBrush {
             opacity: [0.6, 1.0],
-            knots: 5,
-            bristles: 0.3,
+            base_opacity: [0.7, 1.0],
+            opacity_swing: 0.12,
+            knots: 4,
+            bristles: 0.12,
             raggedness: 0.06,
             dry_share: 0.7,
             dryness: [0.25, 0.7],
@@ -167,8 +174,12 @@ pub fn ink_stroke(
     let width = (area / length).clamp(1.0, length);
 
     let mut rng = Rng::new(seed);
+    let base = rng.uniform(brush.base_opacity[0], brush.base_opacity[1]);
     let knots: Vec<f32> = (0..brush.knots.max(2))
-        .map(|_| rng.uniform(brush.opacity[0], brush.opacity[1]))
+        .map(|_| {
+            (base + rng.uniform(-brush.opacity_swing, brush.opacity_swing))
+                .clamp(brush.opacity[0], brush.opacity[1])
+        })
         .collect();
     let dry = rng.chance(brush.dry_share);
     let dryness = if dry {

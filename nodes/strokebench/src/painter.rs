@@ -305,146 +305,209 @@ fn rgb_dist(a: [f32; 3], b: [f32; 3]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
-/// Plans the strokes of one painting with threshold `t` and largest radius `r1`, painting
-/// them into `canvas` ([`PLAN`]², linear RGB) as it goes.
+/// The reference's palette colour at every pixel, 8-bit sRGB as reals.
+fn target_of(reference: &Reference) -> Vec<[f32; 3]> {
+    reference
+        .index
+        .iter()
+        .map(|&i| reference.palette[usize::from(i)].map(f32::from))
+        .collect()
+}
+
+/// One layer of Hertzmann's painter at brush radius `radius`: a stroke in every grid cell
+/// whose mean error exceeds `t` (every cell when `cover_all`), painted into `canvas` in
+/// random order.
+#[allow(clippy::too_many_arguments)]
+fn plan_layer(
+    reference: &Reference,
+    target: &[[f32; 3]],
+    canvas: &mut relievo_types::Image,
+    tips: &Tips,
+    p: &PainterParams,
+    t: f32,
+    radius: f32,
+    layer: u32,
+    cover_all: bool,
+    orient: &Noise,
+    rng: &mut Rng,
+) -> Vec<PlannedStroke> {
+    let n = PLAN;
+    let lum = blur(&reference.luminance, n, p.blur * radius);
+    let grad = |x: usize, y: usize| {
+        let at = |xx: isize, yy: isize| {
+            lum[(yy.clamp(0, n as isize - 1) as usize) * n + xx.clamp(0, n as isize - 1) as usize]
+        };
+        let (x, y) = (x as isize, y as isize);
+        (
+            (at(x + 1, y) - at(x - 1, y)) * 0.5,
+            (at(x, y + 1) - at(x, y - 1)) * 0.5,
+        )
+    };
+    let err: Vec<f32> = canvas
+        .as_slice()
+        .chunks_exact(3)
+        .zip(target)
+        .map(|(c, r)| rgb_dist(codes(c), *r))
+        .collect();
+    let step = radius.max(1.0);
+    let cells = (n as f32 / step).ceil() as usize;
+    let mut layer_strokes = Vec::new();
+    for gy in 0..cells {
+        for gx in 0..cells {
+            let (cx0, cy0) = ((gx as f32 * step) as usize, (gy as f32 * step) as usize);
+            let cx1 = (((gx + 1) as f32 * step) as usize).min(n);
+            let cy1 = (((gy + 1) as f32 * step) as usize).min(n);
+            if cx0 >= cx1 || cy0 >= cy1 {
+                continue;
+            }
+            let (mut sum, mut worst, mut at) = (0.0f32, -1.0f32, (cx0, cy0));
+            for y in cy0..cy1 {
+                for x in cx0..cx1 {
+                    let e = err[y * n + x];
+                    sum += e;
+                    if e > worst {
+                        (worst, at) = (e, (x, y));
+                    }
+                }
+            }
+            // The first layer covers the canvas (Hertzmann's canvas starts infinitely far
+            // from the reference); finer ones fix only what is off by more than `t`.
+            if !cover_all && sum / ((cx1 - cx0) * (cy1 - cy0)) as f32 <= t {
+                continue;
+            }
+            let band = reference.index[at.1 * n + at.0];
+            let colour = reference.palette[usize::from(band)];
+            let mut pts = vec![[at.0 as f32 + 0.5, at.1 as f32 + 0.5]];
+            let mut last = [0.0f32, 0.0];
+            let mut start_dir = [1.0f32, 0.0];
+            for i in 0..p.max_len {
+                let [x, y] = *pts.last().expect("one point");
+                let (xi, yi) = (x as usize, y as usize);
+                let (gx_, gy_) = grad(xi, yi);
+                let gm = (gx_ * gx_ + gy_ * gy_).sqrt();
+                let mut d = if gm > 2e-4 {
+                    [-gy_ / gm, gx_ / gm]
+                } else {
+                    let a = orient.fbm(x / n as f32 * 3.0, y / n as f32 * 3.0, 2)
+                        * std::f32::consts::TAU
+                        * 2.0;
+                    [a.cos(), a.sin()]
+                };
+                if i == 0 {
+                    start_dir = d;
+                }
+                if last[0] * d[0] + last[1] * d[1] < 0.0 {
+                    d = [-d[0], -d[1]];
+                }
+                if i > 0 {
+                    let f = p.curvature;
+                    d = [
+                        f * d[0] + (1.0 - f) * last[0],
+                        f * d[1] + (1.0 - f) * last[1],
+                    ];
+                    let l = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-6);
+                    d = [d[0] / l, d[1] / l];
+                }
+                let next = [x + radius * d[0], y + radius * d[1]];
+                if next[0] < 0.0 || next[1] < 0.0 || next[0] >= n as f32 || next[1] >= n as f32 {
+                    break;
+                }
+                let ni = (next[1] as usize) * n + next[0] as usize;
+                if i + 1 > p.min_len && (reference.index[ni] != band || err[ni] < 1.0) {
+                    break;
+                }
+                pts.push(next);
+                last = d;
+            }
+            layer_strokes.push(PlannedStroke {
+                points: pts,
+                start_dir,
+                radius,
+                band,
+                colour,
+                tip: rng.below(tips.len()),
+                opacity: rng.uniform(p.opacity[0], p.opacity[1]),
+                layer,
+            });
+        }
+    }
+    rng.shuffle(&mut layer_strokes);
+    let rendered: Vec<relievo_types::Stroke> = layer_strokes
+        .iter()
+        .filter_map(|s| {
+            let patch = render_stroke(s, tips, 1.0, n, n)?;
+            crop_stroke(
+                1,
+                s.layer,
+                s.colour,
+                patch.origin,
+                patch.width,
+                &patch.alpha,
+            )
+        })
+        .collect();
+    *canvas = composite(canvas, &rendered);
+    layer_strokes
+}
+
+/// Plans the strokes of one painting over `ground` ([`PLAN`]², linear RGB) with threshold
+/// `t` and largest radius `r1`: the first layer covers the canvas (Hertzmann's canvas starts
+/// infinitely far from the reference), finer ones fix only what is off by more than `t`.
+/// Strokes less than [`PainterParams::min_visible`] visible are then dropped, which
+/// uncovers what they showed, so a fill layer at the finest radius (on top) repaints what is
+/// left wrong; twice.
 fn plan_with(
     reference: &Reference,
-    canvas: &mut relievo_types::Image,
+    ground: &relievo_types::Image,
     tips: &Tips,
     p: &PainterParams,
     t: f32,
     r1: f32,
     rng: &mut Rng,
 ) -> Vec<PlannedStroke> {
-    let n = PLAN;
-    let target: Vec<[f32; 3]> = reference
-        .index
-        .iter()
-        .map(|&i| reference.palette[usize::from(i)].map(f32::from))
-        .collect();
+    let target = target_of(reference);
     let orient = Noise::new(rng.next_u64());
+    let mut canvas = ground.clone();
     let mut all = Vec::new();
     let mut radius = r1;
     for layer in 0..p.layers {
-        let lum = blur(&reference.luminance, n, p.blur * radius);
-        let grad = |x: usize, y: usize| {
-            let at = |xx: isize, yy: isize| {
-                lum[(yy.clamp(0, n as isize - 1) as usize) * n
-                    + xx.clamp(0, n as isize - 1) as usize]
-            };
-            let (x, y) = (x as isize, y as isize);
-            (
-                (at(x + 1, y) - at(x - 1, y)) * 0.5,
-                (at(x, y + 1) - at(x, y - 1)) * 0.5,
-            )
-        };
-        let err: Vec<f32> = canvas
-            .as_slice()
-            .chunks_exact(3)
-            .zip(&target)
-            .map(|(c, r)| rgb_dist(codes(c), *r))
-            .collect();
-        let step = radius.max(1.0);
-        let cells = (n as f32 / step).ceil() as usize;
-        let mut layer_strokes = Vec::new();
-        for gy in 0..cells {
-            for gx in 0..cells {
-                let (cx0, cy0) = ((gx as f32 * step) as usize, (gy as f32 * step) as usize);
-                let cx1 = (((gx + 1) as f32 * step) as usize).min(n);
-                let cy1 = (((gy + 1) as f32 * step) as usize).min(n);
-                if cx0 >= cx1 || cy0 >= cy1 {
-                    continue;
-                }
-                let (mut sum, mut worst, mut at) = (0.0f32, -1.0f32, (cx0, cy0));
-                for y in cy0..cy1 {
-                    for x in cx0..cx1 {
-                        let e = err[y * n + x];
-                        sum += e;
-                        if e > worst {
-                            (worst, at) = (e, (x, y));
-                        }
-                    }
-                }
-                // The first layer covers the canvas (Hertzmann's canvas starts infinitely far
-                // from the reference); finer ones fix only what is off by more than `t`.
-                if layer > 0 && sum / ((cx1 - cx0) * (cy1 - cy0)) as f32 <= t {
-                    continue;
-                }
-                let band = reference.index[at.1 * n + at.0];
-                let colour = reference.palette[usize::from(band)];
-                let mut pts = vec![[at.0 as f32 + 0.5, at.1 as f32 + 0.5]];
-                let mut last = [0.0f32, 0.0];
-                let mut start_dir = [1.0f32, 0.0];
-                for i in 0..p.max_len {
-                    let [x, y] = *pts.last().expect("one point");
-                    let (xi, yi) = (x as usize, y as usize);
-                    let (gx_, gy_) = grad(xi, yi);
-                    let gm = (gx_ * gx_ + gy_ * gy_).sqrt();
-                    let mut d = if gm > 2e-4 {
-                        [-gy_ / gm, gx_ / gm]
-                    } else {
-                        let a = orient.fbm(x / n as f32 * 3.0, y / n as f32 * 3.0, 2)
-                            * std::f32::consts::TAU
-                            * 2.0;
-                        [a.cos(), a.sin()]
-                    };
-                    if i == 0 {
-                        start_dir = d;
-                    }
-                    if last[0] * d[0] + last[1] * d[1] < 0.0 {
-                        d = [-d[0], -d[1]];
-                    }
-                    if i > 0 {
-                        let f = p.curvature;
-                        d = [
-                            f * d[0] + (1.0 - f) * last[0],
-                            f * d[1] + (1.0 - f) * last[1],
-                        ];
-                        let l = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-6);
-                        d = [d[0] / l, d[1] / l];
-                    }
-                    let next = [x + radius * d[0], y + radius * d[1]];
-                    if next[0] < 0.0 || next[1] < 0.0 || next[0] >= n as f32 || next[1] >= n as f32
-                    {
-                        break;
-                    }
-                    let ni = (next[1] as usize) * n + next[0] as usize;
-                    if i + 1 > p.min_len && (reference.index[ni] != band || err[ni] < 1.0) {
-                        break;
-                    }
-                    pts.push(next);
-                    last = d;
-                }
-                layer_strokes.push(PlannedStroke {
-                    points: pts,
-                    start_dir,
-                    radius,
-                    band,
-                    colour,
-                    tip: rng.below(tips.len()),
-                    opacity: rng.uniform(p.opacity[0], p.opacity[1]),
-                    layer: layer as u32,
-                });
-            }
-        }
-        rng.shuffle(&mut layer_strokes);
-        let rendered: Vec<relievo_types::Stroke> = layer_strokes
-            .iter()
-            .filter_map(|s| {
-                let patch = render_stroke(s, tips, 1.0, n, n)?;
-                crop_stroke(
-                    1,
-                    s.layer,
-                    s.colour,
-                    patch.origin,
-                    patch.width,
-                    &patch.alpha,
-                )
-            })
-            .collect();
-        *canvas = composite(canvas, &rendered);
-        all.extend(layer_strokes);
+        all.extend(plan_layer(
+            reference,
+            &target,
+            &mut canvas,
+            tips,
+            p,
+            t,
+            radius,
+            layer as u32,
+            layer == 0,
+            &orient,
+            rng,
+        ));
         radius *= p.radius_ratio;
+    }
+    let finest = radius / p.radius_ratio;
+    for _ in 0..2 {
+        let (layered, kept) = render_all(&all, tips, ground, PLAN, p.min_visible);
+        all = kept.into_iter().map(|i| all[i].clone()).collect();
+        let mut canvas = layered.render();
+        let fill = plan_layer(
+            reference,
+            &target,
+            &mut canvas,
+            tips,
+            p,
+            t,
+            finest,
+            p.layers as u32,
+            false,
+            &orient,
+            rng,
+        );
+        if fill.is_empty() {
+            break;
+        }
+        all.extend(fill);
     }
     all
 }
@@ -502,9 +565,8 @@ pub fn paint(reference: &Reference, params: &PainterParams, seed: u64, size: usi
     let mut r1 = rng.uniform(params.radius[0], params.radius[1]);
     let mut best: Option<(usize, Vec<PlannedStroke>)> = None;
     for attempt in 0..8u64 {
-        let mut canvas = plan_ground.clone();
         let mut prng = Rng::derived(&[seed, 0x91a2, attempt]);
-        let planned = plan_with(reference, &mut canvas, &tips, params, t, r1, &mut prng);
+        let planned = plan_with(reference, &plan_ground, &tips, params, t, r1, &mut prng);
         let (_, kept) = render_all(&planned, &tips, &plan_ground, PLAN, params.min_visible);
         let count = kept.len();
         let strokes: Vec<PlannedStroke> = kept.iter().map(|&i| planned[i].clone()).collect();

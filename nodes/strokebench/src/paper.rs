@@ -72,7 +72,7 @@ pub fn background(w: usize, h: usize, ground: Ground, seed: u64) -> Image {
             let f = (fibre.fbm(a * 20.0, b * 160.0, 2) - 0.5) * 2.0;
             let g = (grain.at(x as f32 * 0.9, y as f32 * 0.9) - 0.5) * 2.0;
             let d = match ground {
-                Ground::Paper => 5.0 * m + 3.0 * f + 1.5 * g,
+                Ground::Paper => 3.0 * m + 1.5 * f + 1.0 * g,
                 Ground::Canvas => {
                     let wx = (u * 110.0 * std::f32::consts::TAU).sin();
                     let wy = (v * 110.0 * std::f32::consts::TAU).sin();
