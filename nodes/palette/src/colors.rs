@@ -120,6 +120,50 @@ impl ColorSet {
         sum.map(|s| s / w.max(1.0))
     }
 
+    /// The largest distance from a vertex of `hull` to its nearest colour of the set (sRGB
+    /// `[0, 1]` units; the vertices clamped to the RGB cube first): how far the palette
+    /// reaches beyond what was painted.
+    #[must_use]
+    pub fn farthest_vertex(&self, hull: &Hull) -> f64 {
+        hull.vertices()
+            .iter()
+            .map(|v| {
+                let v = v.map(|c| c.clamp(0.0, 1.0));
+                self.colors
+                    .par_iter()
+                    .map(|p| {
+                        let d = [p[0] - v[0], p[1] - v[1], p[2] - v[2]];
+                        d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+                    })
+                    .reduce(|| f64::INFINITY, f64::min)
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The pixel-weighted `q`-quantile (`q` in `[0, 1]`) of the distances of the pixels
+    /// outside `hull` (0 inside), sRGB `[0, 1]` units: unlike the RMS, it sees a colour that
+    /// few pixels have but that the hull leaves far outside.
+    #[must_use]
+    pub fn outside_quantile(&self, hull: &Hull, q: f64) -> f64 {
+        let mut d: Vec<(f64, u32)> = self
+            .colors
+            .par_iter()
+            .zip(self.counts.par_iter())
+            .map(|(p, &n)| (hull.outside_distance(*p), n))
+            .collect();
+        d.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let target = (q.clamp(0.0, 1.0) * self.pixels() as f64).ceil() as u64;
+        let mut acc = 0u64;
+        for (dist, n) in d {
+            acc += u64::from(n);
+            if acc >= target {
+                return dist;
+            }
+        }
+        0.0
+    }
+
     /// Root mean square, over all pixels, of their distance outside `hull` (0 for a pixel
     /// inside), in sRGB `[0, 1]` units: `sqrt(Σ_c n_c d(c, hull)² / Σ_c n_c)` over the
     /// distinct colours `c` with pixel counts `n_c`.

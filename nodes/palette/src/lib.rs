@@ -95,6 +95,11 @@ pub struct HullParams {
     pub size: PaletteSize,
     /// `Auto` mode only: the most colours it may return.
     pub auto_max: u32,
+    /// `Auto` mode only: stop before a collapse puts a palette colour farther than this (sRGB
+    /// `[0, 1]` units) from every colour of the painting. Hull simplification keeps every
+    /// colour inside, so the outside RMS alone never stops it before a tetrahedron: two inks
+    /// then merge into one colour that was never painted. 0 turns the test off.
+    pub auto_reach: f64,
     /// `Auto` mode only: also try palettes of one colour, two (the extremes along the colours'
     /// principal axis) and flat polygons (the colours projected on their principal plane), and
     /// take the smallest within `rms`: a painting in one ink on paper has two colours although
@@ -120,6 +125,7 @@ impl Default for HullParams {
         HullParams {
             size: PaletteSize::default(),
             auto_max: 12,
+            auto_reach: 0.08,
             flat: true,
             order: LayerOrder::Auto,
             objective: Objective::Distance,
@@ -230,6 +236,7 @@ pub fn simplified_hull(
                 )));
             }
             let mut best = full.clone();
+            let reach = params.auto_reach;
             let last = simplify(full, min, params.objective, |h| {
                 let err = match h.clipped() {
                     Ok(c) if c == *h => 0.0,
@@ -237,6 +244,9 @@ pub fn simplified_hull(
                     Err(_) => f64::INFINITY,
                 };
                 if err > rms {
+                    return ControlFlow::Break(());
+                }
+                if reach > 0.0 && colors.farthest_vertex(h) > reach {
                     return ControlFlow::Break(());
                 }
                 best = h.clone();
@@ -255,10 +265,12 @@ pub fn simplified_hull(
                     if cand.vertices().len() >= best.vertices().len() {
                         break;
                     }
-                    let err = cand
-                        .clipped()
-                        .map_or(f64::INFINITY, |c| colors.rms_outside(&c));
-                    if err <= rms {
+                    // The RMS is dominated by the paper; a rare colour the flat palette leaves
+                    // far outside (an ink of one stroke) shows in the high quantile.
+                    let (err, far) = cand.clipped().map_or((f64::INFINITY, f64::INFINITY), |c| {
+                        (colors.rms_outside(&c), colors.outside_quantile(&c, 0.999))
+                    });
+                    if err <= rms && (reach <= 0.0 || far <= reach) {
                         best = cand;
                         break;
                     }

@@ -1,6 +1,7 @@
 //! From per-layer regions to the stroke set (thesis §4.2: each MSER region of a layer's opacity
 //! is a brush stroke of that layer's colour).
 
+use crate::crossing::{CrossingParams, split_crossings};
 use crate::extent::{ExtentParams, LayerStroke, grow_to_extent, with_lines};
 use crate::regions::{NO_LAYER, Regions};
 use relievo_types::{Image, Stroke, StrokeSet};
@@ -159,6 +160,8 @@ pub struct GrownParams {
     /// Strokes with more pixels above τ than this are dropped: a "stroke" covering most of the
     /// painting is a layer of paper or ground, not a brush stroke.
     pub max_area: usize,
+    /// Split strokes of one layer that cross ([`crate::crossing`]); `None`: no splitting.
+    pub crossings: Option<CrossingParams>,
 }
 
 /// Turns the seed regions of every layer into whole strokes ([`crate::extent`]): per layer
@@ -203,13 +206,30 @@ pub fn collect_grown(
             if s.hard.len() < p.min_area.max(1) || s.hard.len() > p.max_area {
                 continue;
             }
-            let id = strokes.len() as u32 + 1;
-            for &q in &s.hard {
-                labels[q as usize] = id;
+            let parts = match &p.crossings {
+                Some(c) => split_crossings(&s.hard, w, c),
+                None => vec![s.hard.clone()],
+            };
+            let several = parts.len() > 1;
+            for hard in parts {
+                if hard.len() < p.min_area.max(1) {
+                    continue;
+                }
+                let id = strokes.len() as u32 + 1;
+                for &q in &hard {
+                    labels[q as usize] = id;
+                }
+                // A split stroke's rim: the rim pixels next to its own pixels.
+                let rim: Vec<u32> = if several {
+                    rim_of(&hard, &s.rim, w, h)
+                } else {
+                    s.rim.clone()
+                };
+                let mut px: Vec<usize> = hard.iter().chain(&rim).map(|&q| q as usize).collect();
+                px.sort_unstable();
+                px.dedup();
+                strokes.push(make_stroke(id, layer, palette[layer], &px, w, |q| a[q]));
             }
-            let mut px: Vec<usize> = s.hard.iter().chain(&s.rim).map(|&q| q as usize).collect();
-            px.sort_unstable();
-            strokes.push(make_stroke(id, layer, palette[layer], &px, w, |q| a[q]));
         }
     }
     let set = StrokeSet {
@@ -222,6 +242,31 @@ pub fn collect_grown(
     set.validate()
         .map_err(|e| CollectError::Shape(e.to_string()))?;
     Ok(set)
+}
+
+/// The pixels of `rim` (sorted) that the breadth-first growth from `hard` (sorted) reaches
+/// through `rim` pixels alone.
+fn rim_of(hard: &[u32], rim: &[u32], w: usize, h: usize) -> Vec<u32> {
+    let mut out = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    let mut queue: std::collections::VecDeque<u32> = hard.iter().copied().collect();
+    while let Some(q) = queue.pop_front() {
+        let (x, y) = (q as usize % w, q as usize / w);
+        let nbs = [
+            (x > 0).then(|| q - 1),
+            (x + 1 < w).then(|| q + 1),
+            (y > 0).then(|| q - w as u32),
+            (y + 1 < h).then(|| q + w as u32),
+        ];
+        for nb in nbs.into_iter().flatten() {
+            if rim.binary_search(&nb).is_ok() && seen.insert(nb) {
+                out.push(nb);
+                queue.push_back(nb);
+            }
+        }
+    }
+    out.sort_unstable();
+    out
 }
 
 /// Checks sizes and layer indices; returns the region indices of each layer.

@@ -36,6 +36,9 @@ pub struct CrossingParams {
     /// A chain shorter than this many half widths does not become a stroke of its own (it
     /// stays with the stroke next to it).
     pub min_length: f32,
+    /// Nor does a chain shorter than this many pixels (the node sets it from the painting's
+    /// size: brush fibres at a stroke's end are short, strokes are not).
+    pub min_pixels: f32,
 }
 
 impl Default for CrossingParams {
@@ -45,6 +48,7 @@ impl Default for CrossingParams {
             reach: 2.5,
             max_bend: 40.0,
             min_length: 3.0,
+            min_pixels: 0.0,
         }
     }
 }
@@ -443,7 +447,10 @@ pub fn split_crossings(pixels: &[u32], width: usize, p: &CrossingParams) -> Vec<
         .collect();
     // Short chains (what pruning left of a blob's corners) are not strokes.
     let mean_r = |c: &[usize]| c.iter().map(|&q| dist[q]).sum::<f32>() / c.len().max(1) as f32;
-    chains.retain(|c| c.len() as f32 >= p.min_length * mean_r(c).max(1.0));
+    chains.retain(|c| {
+        let len = c.len() as f32;
+        len >= p.min_length * mean_r(c).max(1.0) && len >= p.min_pixels
+    });
     if chains.len() < 2 {
         return vec![pixels.to_vec()];
     }

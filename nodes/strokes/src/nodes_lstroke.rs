@@ -3,6 +3,7 @@
 //! [`crate::collect`].
 
 use crate::collect::{CollectParams, GrownParams, collect, collect_grown};
+use crate::crossing::CrossingParams;
 use crate::extent::{ExtentParams, SeedParams, persistence_seeds, with_lines};
 use crate::mser::{MserParams, Polarity, Region, mser};
 use crate::mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
@@ -205,10 +206,10 @@ impl Default for MserCoherentParams {
         let p = CoherentMserParams::default();
         MserCoherentParams {
             select: Select::Valleys,
-            persistence: 0.15,
+            persistence: 0.3,
             seed_area: 2e-4,
             extent: 0.5,
-            lines_at_minimum: true,
+            lines_at_minimum: false,
             delta: p.delta,
             min_area: p.min_area,
             max_area: p.max_area,
@@ -367,6 +368,15 @@ pub struct CollectNodeParams {
     /// `Grow`: strokes larger than this fraction of the painting's pixels are dropped (a layer
     /// of ground or paper, not a brush stroke).
     pub max_stroke: f64,
+    /// `Grow`: split strokes of one layer that cross, where their medial axis goes straight on
+    /// through a junction (a character in one ink).
+    pub crossings: bool,
+    /// `Grow` with `crossings`: two branches of a junction are one stroke when they bend by at
+    /// most this many degrees.
+    pub max_bend: f32,
+    /// `Grow` with `crossings`: a branch chain shorter than this fraction of the painting's
+    /// longer side is no stroke of its own (brush fibres at a stroke's end are short).
+    pub min_chain: f64,
     /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
     /// kept stroke of its layer (nested MSER regions: the most stable is kept).
     pub max_overlap: f64,
@@ -384,6 +394,9 @@ impl Default for CollectNodeParams {
             rim: 0.01,
             min_stroke: 3e-4,
             max_stroke: 0.5,
+            crossings: true,
+            max_bend: 40.0,
+            min_chain: 0.15,
             max_overlap: p.max_overlap,
             min_area: p.min_area,
         }
@@ -451,8 +464,15 @@ impl Node for Collect {
                     ("rim", params.rim),
                     ("min_stroke", params.min_stroke),
                     ("max_stroke", params.max_stroke),
+                    ("min_chain", params.min_chain),
                 ] {
                     check_unit(name, v)?;
+                }
+                if !(params.max_bend.is_finite() && (0.0..=180.0).contains(&params.max_bend)) {
+                    return Err(NodeError::msg(format!(
+                        "`max_bend` must be in [0, 180] degrees, not {}",
+                        params.max_bend
+                    )));
                 }
                 let (w, h) = (stack.width, stack.height);
                 let mask = match lines {
@@ -474,6 +494,11 @@ impl Node for Collect {
                     },
                     min_area: area_px(params.min_stroke, w * h),
                     max_area: area_px(params.max_stroke, w * h),
+                    crossings: params.crossings.then(|| CrossingParams {
+                        max_bend: params.max_bend,
+                        min_pixels: (params.min_chain * w.max(h) as f64) as f32,
+                        ..CrossingParams::default()
+                    }),
                 };
                 collect_grown(regions, &stack.palette, alpha, mask.as_deref(), painting, &p)
             }
