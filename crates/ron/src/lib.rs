@@ -16,7 +16,7 @@ mod de;
 mod parse;
 
 pub use de::{Error, from_node};
-pub use parse::{ParseError, parse};
+pub use parse::{MAX_DEPTH, ParseError, parse};
 
 /// A byte range `start..end` in the source text.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -152,13 +152,21 @@ impl Node {
     }
 }
 
-/// 1-based line and column (in characters) of byte `offset` in `src`.
+/// 1-based line and column (in characters) of byte `offset` in `src`. A leading byte order
+/// mark is not counted; an offset inside a character counts as that character.
 #[must_use]
 pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(src.len());
+    let mut offset = offset.min(src.len());
+    while !src.is_char_boundary(offset) {
+        offset -= 1;
+    }
     let before = &src[..offset];
     let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line_start = match before.rfind('\n') {
+        Some(i) => i + 1,
+        None if src.starts_with('\u{feff}') => '\u{feff}'.len_utf8().min(offset),
+        None => 0,
+    };
     let col = src[line_start..offset].chars().count() + 1;
     (line, col)
 }

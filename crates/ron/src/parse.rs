@@ -11,30 +11,45 @@ pub struct ParseError {
     pub message: String,
     /// Where.
     pub span: Span,
+    /// How to fix it, when the parser can tell.
+    pub help: Option<String>,
 }
 
-/// Parses one RON value (the whole text must be one value, plus comments/whitespace).
+/// How deeply lists, maps, tuples, structs and options may nest. Graph files need a handful of
+/// levels; the limit keeps hostile input (thousands of `(`) from overflowing the stack of the
+/// parser, of the deserialiser and of every recursive walk over the tree.
+pub const MAX_DEPTH: usize = 128;
+
+/// The UTF-8 byte order mark some editors put at the start of a file.
+const BOM: char = '\u{feff}';
+
+/// Parses one RON value (the whole text must be one value, plus comments/whitespace). A
+/// leading byte order mark is skipped; spans stay byte offsets into `src`.
 ///
 /// # Errors
-/// [`ParseError`] with the span of the first offending token.
+/// [`ParseError`] with the span of the first offending token; values nested deeper than
+/// [`MAX_DEPTH`] are an error at the bracket that goes too deep.
 pub fn parse(src: &str) -> Result<Node, ParseError> {
-    let mut p = Parser { src, pos: 0 };
-    p.skip_ws()?;
-    while p.src[p.pos..].starts_with("#!") {
-        p.attribute()?;
-        p.skip_ws()?;
+    let mut p = Parser {
+        src,
+        pos: 0,
+        depth: 0,
+        last_string: None,
+    };
+    if src.starts_with(BOM) {
+        p.pos = BOM.len_utf8();
     }
-    let v = p.value()?;
-    p.skip_ws()?;
-    if p.pos < src.len() {
-        return Err(p.err_here("unexpected text after the value"));
-    }
-    Ok(v)
+    p.parse_all().map_err(|e| p.explain(e))
 }
 
 struct Parser<'a> {
     src: &'a str,
     pos: usize,
+    /// Open compound values around the current position.
+    depth: usize,
+    /// The span of the last string literal (quotes included), to explain errors that follow
+    /// a string whose closing quote is missing.
+    last_string: Option<Span>,
 }
 
 fn is_ident_start(c: char) -> bool {
@@ -45,6 +60,75 @@ fn is_ident_char(c: char) -> bool {
 }
 
 impl Parser<'_> {
+    fn parse_all(&mut self) -> Result<Node, ParseError> {
+        self.skip_ws()?;
+        while self.src[self.pos..].starts_with("#!") {
+            self.attribute()?;
+            self.skip_ws()?;
+        }
+        let v = self.value()?;
+        self.skip_ws()?;
+        if self.pos < self.src.len() {
+            return Err(self.err_here("unexpected text after the value"));
+        }
+        Ok(v)
+    }
+
+    /// A syntax error right after a string literal that is directly followed by a word
+    /// (`"a.png), "b": …` reads as the string `a.png), ` followed by `b`) almost always means
+    /// a closing quote is missing earlier: say so, at the string's opening quote.
+    fn explain(&self, e: ParseError) -> ParseError {
+        let Some(s) = self.last_string else {
+            return e;
+        };
+        let after = &self.src[s.end.min(self.src.len())..];
+        let glued = after
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_alphanumeric() || c == '_');
+        if !glued || e.span.start < s.end || e.span.start > s.end + 1 || e.help.is_some() {
+            return e;
+        }
+        let (line, col) = crate::line_col(self.src, s.end - 1);
+        let body = &self.src[s.start + 1..s.end - 1];
+        let word: String = after
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .take(40)
+            .collect();
+        let runs = if body.contains('\n') {
+            format!("runs over a line break to the `\"` at {line}:{col}")
+        } else {
+            format!("runs to the `\"` at {line}:{col}, right before `{word}`")
+        };
+        ParseError {
+            message: "unterminated string: a closing `\"` is missing".into(),
+            span: Span::new(s.start, s.start + 1),
+            help: Some(format!(
+                "the string that opens here {runs}, where the text no longer parses ({}); add \
+                 the missing `\"`",
+                e.message
+            )),
+        }
+    }
+
+    /// Enters a compound value that opens at `start`.
+    fn enter(&mut self, start: usize) -> Result<(), ParseError> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(ParseError {
+                message: format!("values nest more than {MAX_DEPTH} levels deep"),
+                span: Span::new(start, start + 1),
+                help: Some("graph files need only a few levels of brackets".into()),
+            });
+        }
+        Ok(())
+    }
+
+    fn leave(&mut self) {
+        self.depth -= 1;
+    }
+
     fn peek(&self) -> Option<char> {
         self.src[self.pos..].chars().next()
     }
@@ -57,6 +141,7 @@ impl Parser<'_> {
         ParseError {
             message: msg.into(),
             span: Span::new(start, end.max(start)),
+            help: None,
         }
     }
     fn err_here(&self, msg: impl Into<String>) -> ParseError {
@@ -148,6 +233,13 @@ impl Parser<'_> {
 
     fn value(&mut self) -> Result<Node, ParseError> {
         self.skip_ws()?;
+        self.enter(self.pos)?;
+        let v = self.value_inner()?;
+        self.leave();
+        Ok(v)
+    }
+
+    fn value_inner(&mut self) -> Result<Node, ParseError> {
         let start = self.pos;
         let Some(c) = self.peek() else {
             return Err(self.err_here("expected a value, found the end of the text"));
@@ -441,7 +533,10 @@ impl Parser<'_> {
         let mut out = String::new();
         loop {
             match self.bump() {
-                Some('"') => return Ok(out),
+                Some('"') => {
+                    self.last_string = Some(Span::new(start, self.pos));
+                    return Ok(out);
+                }
                 Some('\\') => out.push(self.escape(start)?),
                 Some(c) => out.push(c),
                 None => return Err(self.err(start, start + 1, "unterminated string")),
@@ -554,5 +649,44 @@ mod tests {
         assert!(parse("(a: 1) x").is_err());
         assert!(parse("").is_err());
         assert!(parse("/* x").is_err());
+    }
+
+    #[test]
+    fn nesting_is_limited_with_a_located_error() {
+        let ok = format!("{}1{}", "(".repeat(MAX_DEPTH - 1), ")".repeat(MAX_DEPTH - 1));
+        assert!(parse(&ok).is_ok());
+        for n in [MAX_DEPTH, 10_000, 100_000] {
+            let src = format!("{}1{}", "[".repeat(n), "]".repeat(n));
+            let e = parse(&src).unwrap_err();
+            assert!(e.message.contains("nest"), "{}", e.message);
+            assert_eq!(e.span.start, MAX_DEPTH);
+        }
+        let e = parse(&"Some(".repeat(50_000)).unwrap_err();
+        assert!(e.message.contains("nest"), "{}", e.message);
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_skipped() {
+        let src = "\u{feff}(a: 1)";
+        assert!(matches!(v(src), Value::Struct { .. }));
+        assert_eq!(crate::line_col(src, src.find('a').unwrap()), (1, 2));
+        // Anywhere else it is still an error, and a visible one.
+        assert!(parse("(a: \u{feff}1)").is_err());
+    }
+
+    #[test]
+    fn a_missing_closing_quote_is_called_an_unterminated_string() {
+        let src = "(a: (p: \"x.png), b: \"c\")";
+        let e = parse(src).unwrap_err();
+        assert!(e.message.starts_with("unterminated string"), "{}", e.message);
+        assert_eq!(e.span.start, src.find('"').unwrap());
+        assert!(e.help.unwrap().contains("right before `c`"));
+        let src = "Graph(nodes: {\n  \"a\": (kind: \"x),\n  \"b\": (kind: \"y\"),\n})";
+        let e = parse(src).unwrap_err();
+        assert!(e.message.starts_with("unterminated string"), "{}", e.message);
+        assert!(e.help.unwrap().contains("line break"));
+        // A string followed by a separator is not suspected.
+        let e = parse("(a: \"x\" 1)").unwrap_err();
+        assert!(e.message.starts_with("expected"), "{}", e.message);
     }
 }
