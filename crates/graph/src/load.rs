@@ -2,7 +2,7 @@
 
 use crate::{GraphError, Override};
 use petgraph::graph::{DiGraph, NodeIndex};
-use relievo_node::{NodeKind, ParsedParams, Registry, did_you_mean};
+use relievo_node::{NodeKind, OutputPath, ParsedParams, Registry, did_you_mean};
 use relievo_ron::{Ident, Node as RonNode, Span, Value as RonValue};
 use relievo_value::{ContentHash, hash_bytes};
 use std::collections::HashMap;
@@ -117,18 +117,37 @@ pub fn load(
     overrides: &[Override],
 ) -> Result<Graph, Vec<GraphError>> {
     let label = path.display().to_string();
-    let src = std::fs::read_to_string(path).map_err(|e| {
+    let file_error = |line: usize, col: usize, message: String| {
         vec![GraphError {
             file: label.clone(),
-            line: 1,
-            col: 1,
+            line,
+            col,
             span: Span::default(),
             node: None,
-            message: format!("cannot read the graph file: {e}"),
+            message,
             help: None,
             snippet_source: Arc::from(""),
         }]
-    })?;
+    };
+    let bytes = std::fs::read(path)
+        .map_err(|e| file_error(1, 1, format!("cannot read the graph file: {e}")))?;
+    let src = match String::from_utf8(bytes) {
+        Ok(s) => s,
+        Err(e) => {
+            let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+            // Valid up to there, so this cannot fail.
+            let good = std::str::from_utf8(good).unwrap_or("");
+            let (line, col) = relievo_ron::line_col(good, good.len());
+            return Err(file_error(
+                line,
+                col,
+                format!(
+                    "the graph file is not UTF-8 text (byte {} is not valid UTF-8)",
+                    good.len()
+                ),
+            ));
+        }
+    };
     let base = path
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
@@ -170,10 +189,32 @@ pub fn load_str(
     let root = match relievo_ron::parse(src) {
         Ok(r) => r,
         Err(e) => {
-            cx.error(e.span, None, format!("syntax error: {}", e.message), None);
+            cx.error(e.span, None, format!("syntax error: {}", e.message), e.help);
             return Err(cx.errors);
         }
     };
+    match &root.value {
+        RonValue::Struct { name: Some(n), .. } | RonValue::Named { name: n, .. }
+            if n.name == "Graph" => {}
+        RonValue::Struct { name: Some(n), .. } | RonValue::Named { name: n, .. } => {
+            cx.error(
+                n.span,
+                None,
+                format!("a graph file holds `Graph(…)`, not `{}(…)`", n.name),
+                Some("write `Graph(nodes: { … })`".into()),
+            );
+            return Err(cx.errors);
+        }
+        other => {
+            cx.error(
+                root.span,
+                None,
+                format!("a graph file holds `Graph(…)`, found {}", other.describe()),
+                Some("write `Graph(nodes: { … })`".into()),
+            );
+            return Err(cx.errors);
+        }
+    }
     let Some(top) = cx.expect_struct(&root, "the graph", None) else {
         return Err(cx.errors);
     };
@@ -242,6 +283,8 @@ pub fn load_str(
     }
     let mut ids: HashMap<String, usize> = HashMap::new();
     let mut pending: Vec<Pending<'_>> = Vec::new();
+    // (node index, what it writes, where the path is written) for the collision check.
+    let mut writes: Vec<(usize, OutputPath, Span)> = Vec::new();
     let override_nodes = cx.parse_overrides(overrides, &entries, src.len());
 
     for (id, id_span, body) in &entries {
@@ -351,7 +394,16 @@ pub fn load_str(
             None => params_v,
         };
         match kind.parse_params(params_node) {
-            Ok(pp) => p.params = Some(pp),
+            Ok(pp) => {
+                for out in kind.output_paths(&pp) {
+                    let span = params_node
+                        .and_then(|n| n.as_fields())
+                        .and_then(|f| f.into_iter().find(|(k, _)| k.name == out.param))
+                        .map_or(*id_span, |(_, v)| v.span);
+                    writes.push((pending.len(), out, span));
+                }
+                p.params = Some(pp);
+            }
             Err(e) => {
                 let span = e
                     .span
@@ -383,6 +435,9 @@ pub fn load_str(
             });
         }
     }
+
+    let node_ids: Vec<&str> = pending.iter().map(|p| p.id.as_str()).collect();
+    check_writes(&mut cx, &writes, &node_ids, base_dir);
 
     // Pass 2: inputs, types.
     let mut edges: Vec<Vec<Edge>> = vec![Vec::new(); pending.len()];
@@ -559,6 +614,72 @@ pub fn load_str(
         nodes,
         order,
     })
+}
+
+/// `base/path` with `.` and `..` folded lexically, for comparing output paths.
+fn normalise(base: &Path, path: &str) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in resolve(base, path).components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) {
+                    out.pop();
+                } else {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}
+
+/// Two nodes must not write the same file or folder, and no node may write inside a folder
+/// another node replaces as a whole (the replacement would delete it, and a parallel run would
+/// race it).
+fn check_writes(cx: &mut Cx, writes: &[(usize, OutputPath, Span)], ids: &[&str], base: &Path) {
+    let paths: Vec<PathBuf> = writes
+        .iter()
+        .map(|(_, o, _)| normalise(base, &o.path))
+        .collect();
+    for (a, (ia, oa, span)) in writes.iter().enumerate() {
+        for (b, (ib, ob, _)) in writes.iter().enumerate() {
+            if a == b || ia == ib && oa.param == ob.param {
+                continue;
+            }
+            let (pa, pb) = (&paths[a], &paths[b]);
+            let other = ids[*ib];
+            if pa == pb && a > b {
+                let by = if ia == ib {
+                    format!("its parameter `{}`", ob.param)
+                } else {
+                    format!("node `{other}`")
+                };
+                cx.error(
+                    *span,
+                    Some(ids[*ia]),
+                    format!("`{}` writes {}, which {by} writes too", oa.param, oa.path),
+                    Some("give each output its own path".into()),
+                );
+            } else if ob.folder && pa != pb && pa.starts_with(pb) {
+                cx.error(
+                    *span,
+                    Some(ids[*ia]),
+                    format!(
+                        "`{}` writes {} inside the folder {}, which node `{other}` replaces as a \
+                         whole (its files would be deleted)",
+                        oa.param, oa.path, ob.path
+                    ),
+                    Some(format!(
+                        "write it outside {}, or give `{other}` a folder of its own",
+                        ob.path
+                    )),
+                );
+            }
+        }
+    }
 }
 
 fn valid_id(id: &str) -> bool {

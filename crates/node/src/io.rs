@@ -40,12 +40,17 @@ impl fmt::Display for NodeError {
 }
 
 impl<E: std::error::Error> From<E> for NodeError {
+    /// The error's message followed by its causes, each cause left out when the message so far
+    /// already says it (many errors repeat their source's text in their own).
     fn from(e: E) -> Self {
         let mut message = e.to_string();
         let mut src = e.source();
         while let Some(s) = src {
-            message.push_str(": ");
-            message.push_str(&s.to_string());
+            let text = s.to_string();
+            if !text.is_empty() && !message.contains(&text) {
+                message.push_str(": ");
+                message.push_str(&text);
+            }
             src = s.source();
         }
         NodeError { message }
@@ -113,6 +118,19 @@ pub trait NodeEnv: Sync {
     /// # Errors
     /// The I/O error.
     fn write_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()>;
+    /// Replaces the folder `dir` as a whole by one holding exactly `files` (names relative to
+    /// `dir`, `/`-separated), so no file of an earlier output stays behind, and records the
+    /// files like [`NodeEnv::write_file`]. The engine writes a temp folder and renames it into
+    /// place; this default writes the files one by one (for test environments).
+    ///
+    /// # Errors
+    /// The I/O error.
+    fn write_folder(&self, dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<()> {
+        for (name, bytes) in files {
+            self.write_file(&dir.join(name), bytes)?;
+        }
+        Ok(())
+    }
     /// A progress bar for `total` steps labelled `label`.
     fn progress(&self, label: &str, total: u64) -> Progress;
 }
@@ -211,6 +229,18 @@ impl<'a> Io<'a> {
         self.env
             .write_file(path, bytes)
             .map_err(|e| NodeError::msg(format!("cannot write {}: {e}", path.display())))
+    }
+
+    /// Replaces the output folder `dir` as a whole by one holding exactly `files` (names
+    /// relative to `dir`); see [`NodeEnv::write_folder`]. A node that writes a folder owns it:
+    /// files other nodes put there are removed by the next write.
+    ///
+    /// # Errors
+    /// The I/O error, with the folder.
+    pub fn write_folder(&self, dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), NodeError> {
+        self.env
+            .write_folder(dir, files)
+            .map_err(|e| NodeError::msg(format!("cannot write the folder {}: {e}", dir.display())))
     }
 
     /// A progress bar for a long computation.

@@ -43,11 +43,14 @@ mod io;
 mod memory;
 mod params;
 mod registry;
+mod validate;
+
+pub use validate::check_params;
 
 pub use io::{Io, NodeEnv, NodeError, Progress, ProgressSink};
 pub use memory::MemoryEnv;
 pub use params::{ParamError, ParamSpec, ParsedParams, did_you_mean, json_to_ron};
-pub use registry::{NodeKind, PortSpec, Ports, Registry};
+pub use registry::{NodeKind, OutputPath, PortSpec, Ports, Registry};
 pub use relievo_value::{AnyValue, Value, ValueType};
 
 /// Parameters of a node: a serde struct with defaults for every field.
@@ -57,6 +60,19 @@ pub use relievo_value::{AnyValue, Value, ValueType};
 /// documentation in `relievo nodes`. Its JSON serialisation (declaration order of fields) is the
 /// canonical encoding hashed into cache keys, so equal parameters always give equal keys
 /// whether a default was written out or left implicit.
+///
+/// Constraints are declared once per field, with schemars attributes, and checked when a graph
+/// is loaded (so `relievo check` reports them at their line and column) and shown by
+/// `relievo nodes`:
+///
+/// - `#[schemars(range(min = 1, max = 64))]`: inclusive bounds;
+/// - `#[schemars(extend("exclusiveMinimum" = 0))]` (or `"exclusiveMaximum"`): strict bounds;
+/// - `#[schemars(extend("enum" = [8, 16]))]`: the allowed values;
+/// - `#[schemars(length(min = 1))]`: a required (non-empty) string, or a list's item count;
+/// - `#[schemars(inner(range(min = 1)))]`: bounds on every item of a list.
+///
+/// Every floating-point parameter must be finite; that needs no attribute. Parameters that size
+/// an allocation are bounded so that no value can ask for more than [`MAX_PIXELS`] pixels.
 pub trait Params:
     serde::Serialize
     + serde::de::DeserializeOwned
@@ -107,4 +123,28 @@ pub trait Node: Send + Sync + 'static {
     /// # Errors
     /// [`NodeError`] for bad inputs or parameters; never panic on user data.
     fn run(params: &Self::Params, io: &mut Io<'_>) -> Result<(), NodeError>;
+}
+
+/// The most pixels an image a node makes may have: 2²⁸ (268 435 456, e.g. 16384 × 16384).
+///
+/// One limit for the whole program: `image.load` refuses larger files, and every parameter that
+/// sizes an allocation (a target size, a scale, a preview side, a radius) is bounded by it, so
+/// that no graph can ask for an allocation the machine cannot make (which would abort the
+/// process instead of failing the node).
+pub const MAX_PIXELS: u64 = 1 << 28;
+
+/// Checks that an image of `width × height` pixels is within [`MAX_PIXELS`].
+///
+/// # Errors
+/// A [`NodeError`] naming `what` (the parameters that asked for it, with their values) and
+/// the size.
+pub fn check_pixels(what: &str, width: u64, height: u64) -> Result<(), NodeError> {
+    match width.checked_mul(height) {
+        Some(n) if n <= MAX_PIXELS => Ok(()),
+        n => Err(NodeError::msg(format!(
+            "{what} asks for a {width} × {height} image ({} pixels), above the limit of \
+             {MAX_PIXELS} pixels (2^28)",
+            n.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string())
+        ))),
+    }
 }

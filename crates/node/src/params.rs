@@ -1,6 +1,7 @@
 //! Parsing and describing node parameters.
 
 use crate::Params;
+use crate::validate::resolve_ref;
 use relievo_ron::Span;
 use serde_json::Value as Json;
 use std::any::Any;
@@ -17,6 +18,9 @@ pub struct ParamSpec {
     pub default: String,
     /// The field's doc comment.
     pub doc: String,
+    /// The allowed values, from the schema (e.g. `1 ..= 64`, `> 0`, `non-empty`); empty when
+    /// any value of the type is allowed. Checked when a graph is loaded.
+    pub constraint: String,
 }
 
 /// A parameter problem, at a span of the graph text.
@@ -28,7 +32,21 @@ pub struct ParamError {
     pub span: Option<Span>,
     /// A hint, e.g. "did you mean `radius`?".
     pub help: Option<String>,
+    /// The parameter it is about (`solve.w_polynomial`, `radii[2]`), when known.
+    pub param: Option<String>,
 }
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)?;
+        if let Some(h) = &self.help {
+            write!(f, " ({h})")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for ParamError {}
 
 /// Parameters after parsing: the typed struct plus its canonical encoding.
 #[derive(Clone)]
@@ -85,7 +103,20 @@ impl ParsedParams {
 ///
 /// Unknown fields are rejected here, with a "did you mean", even if the struct forgot
 /// `deny_unknown_fields`.
+///
+/// Then the constraints the schema declares (ranges, allowed values, lengths) and finite
+/// numbers are checked ([`crate::validate`]), the defaults of fields not written included.
 pub(crate) fn parse<P: Params>(
+    node: Option<&relievo_ron::Node>,
+    specs: &[ParamSpec],
+    schema: &Json,
+) -> Result<ParsedParams, ParamError> {
+    let parsed = parse_unchecked::<P>(node, specs)?;
+    crate::validate::check(parsed.json(), schema, node)?;
+    Ok(parsed)
+}
+
+fn parse_unchecked<P: Params>(
     node: Option<&relievo_ron::Node>,
     specs: &[ParamSpec],
 ) -> Result<ParsedParams, ParamError> {
@@ -100,6 +131,7 @@ pub(crate) fn parse<P: Params>(
             ),
             span: Some(node.span),
             help: None,
+            param: None,
         });
     };
     for (name, _) in &fields {
@@ -114,6 +146,7 @@ pub(crate) fn parse<P: Params>(
                 message: format!("unknown parameter `{}`", name.name),
                 span: Some(name.span),
                 help,
+                param: Some(name.name.clone()),
             });
         }
     }
@@ -121,6 +154,7 @@ pub(crate) fn parse<P: Params>(
         message: e.message,
         span: e.span,
         help: None,
+        param: None,
     })?;
     Ok(ParsedParams::new(p))
 }
@@ -162,10 +196,13 @@ pub(crate) fn struct_doc<P: Params>() -> String {
         .to_string()
 }
 
+/// The JSON schema of `P`.
+pub(crate) fn schema<P: Params>() -> Json {
+    schemars::schema_for!(P).as_value().clone()
+}
+
 /// Documents the fields of `P` from its JSON schema and its `Default`.
-pub(crate) fn specs<P: Params>() -> Vec<ParamSpec> {
-    let schema = schemars::schema_for!(P);
-    let root = schema.as_value();
+pub(crate) fn specs<P: Params>(root: &Json) -> Vec<ParamSpec> {
     let defaults = serde_json::to_value(P::default()).unwrap_or(Json::Null);
     let Some(props) = root.get("properties").and_then(Json::as_object) else {
         return Vec::new();
@@ -185,25 +222,10 @@ pub(crate) fn specs<P: Params>() -> Vec<ParamSpec> {
                     .and_then(Json::as_str)
                     .unwrap_or("")
                     .to_string(),
+                constraint: crate::validate::describe(sub, root),
             }
         })
         .collect()
-}
-
-fn resolve_ref<'a>(s: &'a Json, root: &'a Json) -> &'a Json {
-    if let Some(r) = s.get("$ref").and_then(Json::as_str)
-        && let Some(path) = r.strip_prefix("#/")
-    {
-        let mut cur = root;
-        for part in path.split('/') {
-            match cur.get(part) {
-                Some(c) => cur = c,
-                None => return s,
-            }
-        }
-        return cur;
-    }
-    s
 }
 
 fn describe_type(s: &Json, root: &Json) -> String {

@@ -60,7 +60,23 @@ impl Ports {
     }
 }
 
-type ParseFn = fn(Option<&relievo_ron::Node>, &[ParamSpec]) -> Result<ParsedParams, ParamError>;
+/// An output file or folder named by a node's parameters ([`NodeKind::output_paths`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OutputPath {
+    /// The parameter.
+    pub param: String,
+    /// Its value, as written (relative to the graph file, or absolute).
+    pub path: String,
+    /// A folder the node replaces as a whole (else one file).
+    pub folder: bool,
+}
+
+type ParseFn = fn(
+    Option<&relievo_ron::Node>,
+    &[ParamSpec],
+    &serde_json::Value,
+) -> Result<ParsedParams, ParamError>;
+type DefaultFn = fn() -> ParsedParams;
 type RunFn = fn(&ParsedParams, &mut Io<'_>) -> Result<(), NodeError>;
 type ReadsFn = fn(&ParsedParams) -> Vec<String>;
 
@@ -80,7 +96,10 @@ pub struct NodeKind {
     pub params: Vec<ParamSpec>,
     /// The parameter struct's own doc comment (how the parameters work together).
     pub params_doc: String,
+    /// The parameter struct's JSON schema (where the constraints are declared).
+    pub params_schema: serde_json::Value,
     parse: ParseFn,
+    default: DefaultFn,
     run: RunFn,
     reads: ReadsFn,
 }
@@ -95,38 +114,40 @@ impl NodeKind {
     fn of<N: Node>() -> Self {
         let mut ports = Ports::default();
         N::ports(&mut ports);
+        let schema = params::schema::<N::Params>();
         NodeKind {
             kind: N::KIND,
             version: N::VERSION,
             doc: N::DOC,
             inputs: ports.inputs,
             outputs: ports.outputs,
-            params: params::specs::<N::Params>(),
+            params: params::specs::<N::Params>(&schema),
             params_doc: params::struct_doc::<N::Params>(),
+            params_schema: schema,
             parse: params::parse::<N::Params>,
+            default: || ParsedParams::new(N::Params::default()),
             run: |p, io| N::run(p.get::<N::Params>(), io),
             reads: |p| N::reads(p.get::<N::Params>()),
         }
     }
 
-    /// Parses this kind's parameters from the `params` value of a graph node.
+    /// Parses this kind's parameters from the `params` value of a graph node (`None`: all
+    /// defaults) and checks them against the constraints of the schema.
     ///
     /// # Errors
-    /// [`ParamError`] at the offending span.
+    /// [`ParamError`] at the offending span (none for a default that breaks a constraint,
+    /// such as a required path left empty).
     pub fn parse_params(
         &self,
         node: Option<&relievo_ron::Node>,
     ) -> Result<ParsedParams, ParamError> {
-        (self.parse)(node, &self.params)
+        (self.parse)(node, &self.params, &self.params_schema)
     }
 
-    /// Default parameters.
-    ///
-    /// # Panics
-    /// Never for a well-formed node kind (defaults always parse).
+    /// Default parameters, unchecked (a required parameter may be empty).
     #[must_use]
     pub fn default_params(&self) -> ParsedParams {
-        (self.parse)(None, &self.params).expect("defaults parse")
+        (self.default)()
     }
 
     /// Runs the node.
@@ -141,6 +162,38 @@ impl NodeKind {
     #[must_use]
     pub fn reads(&self, params: &ParsedParams) -> Vec<String> {
         (self.reads)(params)
+    }
+
+    /// The output files and folders these parameters name, as written: every top-level
+    /// parameter whose schema says `"x-relievo-output": "file"` or `"folder"` (declared on the
+    /// field with `#[schemars(extend("x-relievo-output" = "file"))]`) and whose value is a
+    /// non-empty string. The graph checker uses them to refuse two nodes writing one file, or a
+    /// file inside a folder another node replaces as a whole.
+    #[must_use]
+    pub fn output_paths(&self, params: &ParsedParams) -> Vec<OutputPath> {
+        let Some(props) = self
+            .params_schema
+            .get("properties")
+            .and_then(serde_json::Value::as_object)
+        else {
+            return Vec::new();
+        };
+        props
+            .iter()
+            .filter_map(|(name, sub)| {
+                let folder = match sub.get("x-relievo-output")?.as_str()? {
+                    "file" => false,
+                    "folder" => true,
+                    _ => return None,
+                };
+                let path = params.json().get(name)?.as_str()?;
+                (!path.is_empty()).then(|| OutputPath {
+                    param: name.clone(),
+                    path: path.to_string(),
+                    folder,
+                })
+            })
+            .collect()
     }
 
     /// The input port named `name`.
