@@ -6,9 +6,11 @@
 //!    each connected input, the content hash of each file the node reads) — see [`node_key`].
 //!    Because inputs enter by content hash, a node that re-runs and produces identical bytes
 //!    stops the recomputation there (early cutoff).
-//! 2. **Lookup**: a key record in the store whose output objects exist (and whose written
-//!    files are still on disk with the recorded content) is a hit; the outputs are not loaded
-//!    unless a downstream node has to run.
+//! 2. **Lookup**: a key record in the store whose output objects exist is a hit; the outputs
+//!    are not loaded unless a downstream node has to run. The files and folders the node
+//!    wrote are part of the entry: recorded relative to the graph file, kept as copies in the
+//!    store, and written again at the paths *this* graph resolves when they are missing or
+//!    differ — so the same graph in another folder, on a shared cache, gets its own files.
 //! 3. **Miss**: load the inputs (from memory, or from the store; a corrupt stored input is
 //!    discarded and its producer recomputed), run the node, encode and store each output, then
 //!    the key record (objects first, so a record never names a missing object).
@@ -22,4 +24,6 @@ mod run;
 
 pub use key::{KEY_SCHEMA, node_key};
 pub use record::RunRecord;
-pub use run::{ExecOptions, NodeReport, Reporter, RunReport, SilentReporter, Status, execute};
+pub use run::{
+    ExecOptions, NodeReport, Reporter, RunReport, SilentReporter, Status, effective_jobs, execute,
+};

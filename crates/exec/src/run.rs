@@ -4,9 +4,11 @@ use crate::key::node_key;
 use crate::record::{RecordNode, RunRecord};
 use relievo_graph::{Graph, GraphNode};
 use relievo_node::{AnyValue, Io, NodeEnv, Progress};
-use relievo_store::{FileRef, KeyRecord, OutputRef, Store, write_atomic};
+use relievo_store::{
+    FileRef, FolderRef, KeyRecord, OutputRef, Store, remove_stale_temps, replace_dir, write_atomic,
+};
 use relievo_value::{ContentHash, decode_stream, hash_bytes};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -15,7 +17,8 @@ use std::time::{Duration, Instant, SystemTime};
 /// How to run.
 #[derive(Clone, Debug, Default)]
 pub struct ExecOptions {
-    /// Worker threads (also the size of the rayon pool nodes use inside). 0 = all cores.
+    /// Worker threads (also the size of the rayon pool nodes use inside). 0 = all cores; more
+    /// than the machine's cores is capped to them ([`effective_jobs`]).
     pub jobs: usize,
     /// Where to write the run record (`None`: no record).
     pub runs_dir: Option<PathBuf>,
@@ -44,6 +47,19 @@ pub enum Status {
     NotRequested,
 }
 
+/// The worker count a run with `requested` jobs uses, and whether it was capped: 0 means one
+/// per core, and more than the machine's available parallelism is capped to it (thousands of
+/// threads only thrash; results are the same at any count).
+#[must_use]
+pub fn effective_jobs(requested: usize) -> (usize, bool) {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    match requested {
+        0 => (cores, false),
+        n if n > cores => (cores, true),
+        n => (n, false),
+    }
+}
+
 /// One node's outcome.
 #[derive(Clone, Debug)]
 pub struct NodeReport {
@@ -61,6 +77,9 @@ pub struct NodeReport {
     pub wall: Duration,
     /// Output port → content hash.
     pub outputs: BTreeMap<&'static str, ContentHash>,
+    /// On a cache hit: output files (a folder counts as one) that were missing or changed on
+    /// disk and were written again from the cache's copies.
+    pub restored: usize,
 }
 
 /// A whole run's outcome.
@@ -145,29 +164,135 @@ struct Run<'a> {
     store: &'a Store,
     reporter: &'a dyn Reporter,
     slots: Vec<Mutex<Slot>>,
+    /// Output directories already cleared of dead processes' temp files in this run.
+    swept: Mutex<HashSet<PathBuf>>,
 }
 
 struct Env<'a> {
     run: &'a Run<'a>,
     node: &'a GraphNode,
+    /// Every path this node resolved: (resolved, as written).
+    resolved: Mutex<Vec<(PathBuf, String)>>,
     written: Mutex<Vec<FileRef>>,
+    folders: Mutex<Vec<FolderRef>>,
+}
+
+/// `/`-separated text of a relative path.
+fn slash_path(p: &Path) -> String {
+    p.components()
+        .map(|c| c.as_os_str().to_string_lossy())
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+impl Env<'_> {
+    /// How a written path goes into the key record: relative to the graph file's directory,
+    /// as the parameters wrote it (so the same graph in another folder restores its own
+    /// copy), or absolute when written absolute.
+    fn record_path(&self, path: &Path) -> String {
+        let resolved = self.resolved.lock().expect("poisoned");
+        let best = resolved
+            .iter()
+            .filter(|(r, _)| path.starts_with(r))
+            .max_by_key(|(r, _)| r.components().count());
+        if let Some((r, written)) = best {
+            let rest = path.strip_prefix(r).unwrap_or(Path::new(""));
+            let joined = Path::new(written).join(rest);
+            return if joined.is_absolute() {
+                joined.display().to_string()
+            } else {
+                slash_path(&joined)
+            };
+        }
+        match path.strip_prefix(&self.run.graph.base_dir) {
+            Ok(rel) if !path.is_absolute() || self.run.graph.base_dir.is_absolute() => {
+                slash_path(rel)
+            }
+            _ => path.display().to_string(),
+        }
+    }
+
+    /// Keeps a copy of an output file's bytes in the store, for restoring it elsewhere.
+    fn keep_copy(&self, bytes: &[u8]) -> std::io::Result<ContentHash> {
+        let hash = hash_bytes(bytes);
+        self.run
+            .store
+            .put_object_hashed(&hash, bytes)
+            .map_err(std::io::Error::other)?;
+        Ok(hash)
+    }
 }
 
 impl NodeEnv for Env<'_> {
     fn resolve(&self, path: &str) -> PathBuf {
-        self.run.graph.resolve(path)
+        let r = self.run.graph.resolve(path);
+        self.resolved
+            .lock()
+            .expect("poisoned")
+            .push((r.clone(), path.to_string()));
+        r
     }
     fn write_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+        self.run.sweep(path);
         write_atomic(path, bytes)?;
-        self.written.lock().expect("poisoned").push(FileRef {
-            path: path.display().to_string(),
-            hash: hash_bytes(bytes),
-        });
+        let hash = self.keep_copy(bytes)?;
+        let rec = FileRef {
+            path: self.record_path(path),
+            hash,
+        };
+        self.written.lock().expect("poisoned").push(rec);
+        Ok(())
+    }
+    fn write_folder(&self, dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<()> {
+        self.run.sweep(dir);
+        replace_dir(dir, files)?;
+        let mut refs = Vec::with_capacity(files.len());
+        for (name, bytes) in files {
+            refs.push(FileRef {
+                path: name.clone(),
+                hash: self.keep_copy(bytes)?,
+            });
+        }
+        let rec = FolderRef {
+            path: self.record_path(dir),
+            files: refs,
+        };
+        let mut folders = self.folders.lock().expect("poisoned");
+        folders.retain(|f| f.path != rec.path);
+        folders.push(rec);
         Ok(())
     }
     fn progress(&self, label: &str, total: u64) -> Progress {
         self.run.reporter.progress(self.node, label, total)
     }
+}
+
+/// Every regular file under `dir`, as (`/`-separated path relative to `dir`, content hash);
+/// `None` when `dir` is not a readable folder.
+fn folder_contents(dir: &Path) -> Option<BTreeMap<String, ContentHash>> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, ContentHash>, depth: usize) -> bool {
+        let Ok(rd) = std::fs::read_dir(d) else {
+            return false;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            let Ok(t) = e.file_type() else { return false };
+            if t.is_dir() {
+                if depth > 32 || !walk(root, &p, out, depth + 1) {
+                    return false;
+                }
+            } else {
+                let Ok(bytes) = std::fs::read(&p) else {
+                    return false;
+                };
+                let rel = p.strip_prefix(root).unwrap_or(&p);
+                out.insert(slash_path(rel), hash_bytes(&bytes));
+            }
+        }
+        true
+    }
+    let mut out = BTreeMap::new();
+    (dir.is_dir() && walk(dir, dir, &mut out, 0)).then_some(out)
 }
 
 /// Evaluates `graph` against `store`.
@@ -191,12 +316,9 @@ pub fn execute(
         store,
         reporter,
         slots: (0..n).map(|_| Mutex::new(Slot::default())).collect(),
+        swept: Mutex::new(HashSet::new()),
     };
-    let jobs = if opts.jobs == 0 {
-        std::thread::available_parallelism().map_or(1, |p| p.get())
-    } else {
-        opts.jobs
-    };
+    let (jobs, _) = effective_jobs(opts.jobs);
 
     // Which nodes to evaluate.
     let mut wanted = vec![opts.targets.is_empty(); n];
@@ -241,6 +363,7 @@ pub fn execute(
                         status: Status::Failed(format!("cannot start worker threads: {e}")),
                         wall: Duration::ZERO,
                         outputs: BTreeMap::new(),
+                        restored: 0,
                     })
                     .collect(),
                 wall: started.elapsed(),
@@ -355,6 +478,7 @@ fn simple_report(graph: &Graph, i: usize, status: Status) -> NodeReport {
         status,
         wall: Duration::ZERO,
         outputs: BTreeMap::new(),
+        restored: 0,
     }
 }
 
@@ -429,7 +553,18 @@ fn hash_path(path: &Path) -> Result<ContentHash, String> {
             std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         return Ok(hash_bytes(&bytes));
     }
-    fn walk(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) -> Result<(), String> {
+    fn walk(
+        root: &Path,
+        dir: &Path,
+        out: &mut Vec<(String, PathBuf)>,
+        depth: usize,
+    ) -> Result<(), String> {
+        if depth > 64 {
+            return Err(format!(
+                "cannot read {}: folders nest more than 64 levels deep",
+                dir.display()
+            ));
+        }
         let rd =
             std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
         for entry in rd {
@@ -438,8 +573,13 @@ fn hash_path(path: &Path) -> Result<ContentHash, String> {
                 continue;
             }
             let p = entry.path();
+            // A link to a folder is not followed (it could loop back up).
+            let is_link = entry.file_type().is_ok_and(|t| t.is_symlink());
+            if p.is_dir() && is_link {
+                continue;
+            }
             if p.is_dir() {
-                walk(root, &p, out)?;
+                walk(root, &p, out, depth + 1)?;
             } else {
                 let rel = p
                     .strip_prefix(root)
@@ -452,7 +592,7 @@ fn hash_path(path: &Path) -> Result<ContentHash, String> {
         Ok(())
     }
     let mut files = Vec::new();
-    walk(path, path, &mut files)?;
+    walk(path, path, &mut files, 0)?;
     files.sort();
     let mut h = blake3::Hasher::new();
     h.update(b"relievo-dir-v1\0");
@@ -466,6 +606,57 @@ fn hash_path(path: &Path) -> Result<ContentHash, String> {
 }
 
 impl Run<'_> {
+    /// Removes, once per run and directory, the temp files and folders that killed runs left
+    /// in the directory of `path` (an output file or folder).
+    fn sweep(&self, path: &Path) {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if self.swept.lock().expect("poisoned").insert(dir.clone()) {
+            // Best effort: a directory that cannot be listed is reported by the write itself.
+            let _ = remove_stale_temps(&dir);
+        }
+    }
+
+    /// Resolves a path from a key record (relative to the graph file's directory, or absolute).
+    fn resolve_recorded(&self, path: &str) -> PathBuf {
+        self.graph.resolve(path)
+    }
+
+    /// Makes the output files and folders of a hit hold what the record says, writing them
+    /// from the store's copies where they are missing or differ. Returns how many were
+    /// written, or `None` when a copy is gone (the node must run again).
+    fn materialise(&self, rec: &KeyRecord) -> Option<usize> {
+        let mut restored = 0;
+        for f in &rec.files {
+            let target = self.resolve_recorded(&f.path);
+            self.sweep(&target);
+            if std::fs::read(&target).is_ok_and(|b| hash_bytes(&b) == f.hash) {
+                continue;
+            }
+            let bytes = self.store.get_object(&f.hash).ok()??;
+            write_atomic(&target, &bytes).ok()?;
+            restored += 1;
+        }
+        for d in &rec.folders {
+            let target = self.resolve_recorded(&d.path);
+            self.sweep(&target);
+            let want: BTreeMap<String, ContentHash> =
+                d.files.iter().map(|f| (f.path.clone(), f.hash)).collect();
+            if folder_contents(&target).is_some_and(|have| have == want) {
+                continue;
+            }
+            let mut files = Vec::with_capacity(d.files.len());
+            for f in &d.files {
+                files.push((f.path.clone(), self.store.get_object(&f.hash).ok()??));
+            }
+            replace_dir(&target, &files).ok()?;
+            restored += 1;
+        }
+        Some(restored)
+    }
+
     /// Evaluates node `i` (its upstream nodes are done).
     fn evaluate(&self, i: usize) -> NodeReport {
         let node = &self.graph.nodes[i];
@@ -473,10 +664,11 @@ impl Run<'_> {
         let t0 = Instant::now();
         let mut rep = simple_report(self.graph, i, Status::Computed);
         match self.evaluate_inner(i, false) {
-            Ok((key, status, outputs)) => {
+            Ok((key, status, outputs, restored)) => {
                 rep.key = Some(key);
                 rep.status = status;
                 rep.outputs = outputs;
+                rep.restored = restored;
             }
             Err((key, msg)) => {
                 rep.key = key;
@@ -512,21 +704,21 @@ impl Run<'_> {
         ))
     }
 
-    /// Returns (key, status, outputs) or (key if known, error).
+    /// Returns (key, status, outputs, files restored) or (key if known, error).
     #[allow(clippy::type_complexity)]
     fn evaluate_inner(
         &self,
         i: usize,
         force: bool,
     ) -> Result<
-        (ContentHash, Status, BTreeMap<&'static str, ContentHash>),
+        (ContentHash, Status, BTreeMap<&'static str, ContentHash>, usize),
         (Option<ContentHash>, String),
     > {
         let node = &self.graph.nodes[i];
         let key = self.key_of(i).map_err(|e| (None, e))?;
-        if !force && let Some(outputs) = self.lookup(i, &key) {
+        if !force && let Some((outputs, restored)) = self.lookup(i, &key) {
             self.slots[i].lock().expect("poisoned").outputs = Some(outputs.clone());
-            return Ok((key, Status::Cached, outputs));
+            return Ok((key, Status::Cached, outputs, restored));
         }
         // Gather input values.
         let mut inputs: BTreeMap<&'static str, AnyValue> = BTreeMap::new();
@@ -539,7 +731,9 @@ impl Run<'_> {
         let env = Env {
             run: self,
             node,
+            resolved: Mutex::new(Vec::new()),
             written: Mutex::new(Vec::new()),
+            folders: Mutex::new(Vec::new()),
         };
         let t0 = Instant::now();
         let result = catch_unwind(AssertUnwindSafe(|| {
@@ -593,6 +787,7 @@ impl Run<'_> {
             node_version: node.kind.version,
             outputs: refs,
             files: env.written.into_inner().expect("poisoned"),
+            folders: env.folders.into_inner().expect("poisoned"),
             wall_ms,
         };
         self.store
@@ -601,12 +796,18 @@ impl Run<'_> {
         let mut slot = self.slots[i].lock().expect("poisoned");
         slot.outputs = Some(outputs.clone());
         slot.values = values;
-        Ok((key, Status::Computed, outputs))
+        Ok((key, Status::Computed, outputs, 0))
     }
 
-    /// A valid cache hit for `key`: the record matches the node and every object and written
-    /// file is still there.
-    fn lookup(&self, i: usize, key: &ContentHash) -> Option<BTreeMap<&'static str, ContentHash>> {
+    /// A valid cache hit for `key`: the record matches the node, every output object is in the
+    /// store, and every file and folder it wrote holds what it wrote — at the paths this graph
+    /// resolves, written again from the store's copies where missing or changed. Returns the
+    /// outputs and how many files or folders were restored.
+    fn lookup(
+        &self,
+        i: usize,
+        key: &ContentHash,
+    ) -> Option<(BTreeMap<&'static str, ContentHash>, usize)> {
         let node = &self.graph.nodes[i];
         let rec = self.store.get_key(key).ok()??;
         if rec.kind != node.kind.kind || rec.node_version != node.kind.version {
@@ -623,14 +824,9 @@ impl Run<'_> {
             }
             outputs.insert(spec.name, r.hash);
         }
-        for f in &rec.files {
-            let bytes = std::fs::read(&f.path).ok()?;
-            if hash_bytes(&bytes) != f.hash {
-                return None;
-            }
-        }
+        let restored = self.materialise(&rec)?;
         let _ = self.store.touch(key, &rec);
-        Some(outputs)
+        Some((outputs, restored))
     }
 
     /// The value of output `port` of node `j`: from memory, else from the store, else (a

@@ -19,7 +19,9 @@
 //!   processes never share one), synced with `sync_all`, then renamed over the final name. A
 //!   final name therefore always holds a complete file, even if the writer is killed or two
 //!   processes share a cache. Readers ignore `.tmp-*` names; [`Store::gc`] removes those older
-//!   than [`TEMP_MAX_AGE`]. [`write_atomic`] offers the same to nodes writing output files.
+//!   than [`TEMP_MAX_AGE`] or whose writing process is gone. [`write_atomic`] offers the same
+//!   to nodes writing output files, [`replace_dir`] replaces a whole output folder, and
+//!   [`remove_stale_temps`] clears what killed writers left beside outputs.
 //! - **Verified reads.** [`Store::get_object`] re-hashes what it reads; a file whose bytes do not
 //!   match its name (bit rot, truncation, a hand edit) is deleted and reported as a miss.
 //!   [`Store::get_key`] does the same for a record that does not parse. Each such discard is
@@ -43,8 +45,8 @@ mod atomic;
 mod record;
 mod size;
 
-pub use atomic::{TEMP_PREFIX, write_atomic};
-pub use record::{FileRef, KeyRecord, OutputRef};
+pub use atomic::{TEMP_PREFIX, process_alive, remove_stale_temps, replace_dir, write_atomic};
+pub use record::{FileRef, FolderRef, KeyRecord, OutputRef};
 pub use size::{format_size, parse_size};
 
 use std::collections::HashSet;
@@ -58,7 +60,7 @@ use std::time::{Duration, SystemTime};
 use filetime::FileTime;
 use relievo_value::{ContentHash, hash_bytes};
 
-use crate::atomic::{is_temp_name, write_via_temp};
+use crate::atomic::{is_temp_name, temp_abandoned, write_via_temp};
 
 /// Environment variable of the slow-write fault hook (see the crate docs).
 pub const FAULT_SLOW_WRITE_ENV: &str = "RELIEVO_FAULT_SLOW_WRITE_MS";
@@ -427,7 +429,7 @@ impl Store {
 
     /// Shrinks the store to at most `max_bytes` (objects plus key records):
     ///
-    /// 1. deletes temp files older than [`TEMP_MAX_AGE`];
+    /// 1. deletes temp files older than [`TEMP_MAX_AGE`] or whose writing process is gone;
     /// 2. deletes objects, least recently used (oldest mtime) first, until the total fits;
     /// 3. deletes key records that reference an output object that no longer exists, or a file
     ///    copy that this run evicted, and records that do not parse.
@@ -438,7 +440,6 @@ impl Store {
     ///
     /// [`StoreError::Io`] if a directory cannot be listed or a file cannot be deleted.
     pub fn gc(&self, max_bytes: u64) -> Result<GcReport, StoreError> {
-        let now = SystemTime::now();
         let mut report = GcReport::default();
         let mut objects = Vec::new();
         let mut keys = Vec::new();
@@ -453,9 +454,10 @@ impl Store {
                     continue;
                 }
                 let abandoned = e
-                    .mtime
-                    .and_then(|t| now.duration_since(t).ok())
-                    .is_some_and(|age| age > TEMP_MAX_AGE);
+                    .path
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| temp_abandoned(n, e.mtime, TEMP_MAX_AGE));
                 if abandoned && remove_if_exists(&e.path)? {
                     report.removed_temp += 1;
                     report.freed_bytes += e.len;
@@ -486,7 +488,9 @@ impl Store {
             let dangling = match serde_json::from_slice::<KeyRecord>(&bytes) {
                 Ok(rec) => {
                     rec.outputs.values().any(|o| !self.has_object(&o.hash))
-                        || rec.files.iter().any(|f| evicted.contains(&f.hash))
+                        || rec
+                            .written_files()
+                            .any(|f| evicted.contains(&f.hash))
                 }
                 Err(_) => {
                     self.corrupt.fetch_add(1, Ordering::Relaxed);

@@ -14,8 +14,13 @@ pub struct KeyRecord {
     pub node_version: u32,
     /// Output port name → stored value.
     pub outputs: BTreeMap<String, OutputRef>,
-    /// Files the node wrote (output files), with their content hashes.
+    /// Files the node wrote (output files), with their content hashes. Paths are as the node
+    /// wrote them relative to the graph file's directory (absolute only when written so), so
+    /// the same graph in another folder finds and restores its own copies.
     pub files: Vec<FileRef>,
+    /// Folders the node wrote as a whole (each replaced on every write), with their files.
+    #[serde(default)]
+    pub folders: Vec<FolderRef>,
     /// How long the computation took, in milliseconds. A non-finite value is written as JSON
     /// `null` and read back as NaN.
     #[serde(deserialize_with = "f64_or_null")]
@@ -44,13 +49,29 @@ pub struct FileRef {
     pub hash: ContentHash,
 }
 
+/// A folder a node wrote as a whole: exactly these files, nothing else.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FolderRef {
+    /// The folder, like [`FileRef::path`].
+    pub path: String,
+    /// Its files; each `path` is relative to the folder, `/`-separated.
+    pub files: Vec<FileRef>,
+}
+
 impl KeyRecord {
+    /// Every file the record lists, plain files first, then those in folders.
+    pub fn written_files(&self) -> impl Iterator<Item = &FileRef> {
+        self.files
+            .iter()
+            .chain(self.folders.iter().flat_map(|d| d.files.iter()))
+    }
+
     /// Every hash this record mentions: outputs first, then files.
     pub fn referenced_hashes(&self) -> impl Iterator<Item = &ContentHash> {
         self.outputs
             .values()
             .map(|o| &o.hash)
-            .chain(self.files.iter().map(|f| &f.hash))
+            .chain(self.written_files().map(|f| &f.hash))
     }
 }
 
@@ -96,6 +117,13 @@ mod tests {
                 path: "out/a.png".into(),
                 hash: h,
             }],
+            folders: vec![FolderRef {
+                path: "out/set".into(),
+                files: vec![FileRef {
+                    path: "a.png".into(),
+                    hash: h,
+                }],
+            }],
             wall_ms: 12.5,
         };
         let json = serde_json::to_string_pretty(&rec).unwrap();
@@ -111,6 +139,7 @@ mod tests {
             node_version: 0,
             outputs: BTreeMap::new(),
             files: vec![],
+            folders: vec![],
             wall_ms: f64::INFINITY,
         };
         let json = serde_json::to_string(&rec).unwrap();

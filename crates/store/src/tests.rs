@@ -33,6 +33,7 @@ fn record(outputs: &[(&str, ContentHash)]) -> KeyRecord {
             })
             .collect::<BTreeMap<_, _>>(),
         files: vec![],
+        folders: vec![],
         wall_ms: 1.25,
     }
 }
@@ -212,8 +213,10 @@ fn temp_files_are_ignored_by_reads_and_counted_by_stats() {
 fn gc_removes_only_old_temp_files() {
     let (_d, s) = store();
     let shard = s.root().join("objects/00");
-    let old = write_temp_file(&shard, ".tmp-1-0-0", b"abandoned");
-    let fresh = write_temp_file(&shard, ".tmp-2-0-0", b"in flight");
+    // Both written by a running process (this one): only age tells the abandoned one.
+    let me = std::process::id();
+    let old = write_temp_file(&shard, &format!(".tmp-{me}-0-0"), b"abandoned");
+    let fresh = write_temp_file(&shard, &format!(".tmp-{me}-1-0"), b"in flight");
     filetime::set_file_mtime(&old, ago(3600)).unwrap();
 
     let r = s.gc(u64::MAX).unwrap();
@@ -484,4 +487,18 @@ fn error_messages_name_the_path() {
         err.to_string().contains(&blocker.display().to_string()),
         "{err}"
     );
+}
+
+#[test]
+fn gc_removes_young_temp_files_of_dead_processes() {
+    if !Path::new("/proc/self").exists() {
+        return; // pids are checked on Linux only
+    }
+    let (_d, s) = store();
+    let shard = s.root().join("keys/00");
+    // Above Linux's largest pid (2^22): no such process.
+    let dead = write_temp_file(&shard, ".tmp-4194305-0-0", b"killed");
+    let r = s.gc(u64::MAX).unwrap();
+    assert_eq!(r.removed_temp, 1);
+    assert!(!dead.exists());
 }
