@@ -27,7 +27,7 @@
 //! depend on the rayon thread count. Cost per iteration: `O(N · r²)`.
 
 use crate::field::FlowField;
-use crate::{FlowError, check_f32, check_u32, prepare_grey};
+use crate::{FlowError, prepare_grey};
 use rayon::prelude::*;
 use relievo_types::Image;
 use schemars::JsonSchema;
@@ -39,12 +39,15 @@ use serde::{Deserialize, Serialize};
 pub struct EtfParams {
     /// Radius `r` of the neighbourhood `Ω(x)` in pixels: `y` takes part when `‖x − y‖ < r`
     /// (the box weight `w_s`). Thesis: 5. Allowed 1 to 32 (1: only `x` itself, no smoothing).
+    #[schemars(range(min = 1, max = 32))]
     pub radius: u32,
     /// How many times `t` is updated by Eq. 4.4. Thesis: 3. Allowed 0 to 100 (0: the rotated,
     /// normalised Sobel gradient as it is).
+    #[schemars(range(max = 100))]
     pub iterations: u32,
     /// Steepness `η` of the magnitude weight `w_m = ½(1 + tanh(η (ĝ(y) − ĝ(x))))`. The thesis
     /// writes the weight without it, i.e. `η = 1` (Kang 2007's default). Allowed 0 to 20.
+    #[schemars(range(min = 0, max = 20))]
     pub eta: f32,
     /// Encode the linear luminance with the sRGB curve before taking the gradient, so the flow
     /// follows the grey values of the painting file as in the thesis. Off: linear luminance.
@@ -63,14 +66,13 @@ impl Default for EtfParams {
 }
 
 impl EtfParams {
-    /// Checks every field against its documented range.
+    /// Checks every field against its range (declared once, on the field, in the schema
+    /// that also checks graph files).
     ///
     /// # Errors
     /// [`FlowError::Param`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), FlowError> {
-        check_u32("radius", self.radius, 1..=32)?;
-        check_u32("iterations", self.iterations, 0..=100)?;
-        check_f32("eta", self.eta, 0.0..=20.0)
+        relievo_node::check_params(self).map_err(FlowError::from)
     }
 }
 

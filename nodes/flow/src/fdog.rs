@@ -29,7 +29,7 @@
 
 use crate::field::FlowField;
 use crate::trace::{bilinear, trace};
-use crate::{FlowError, check_f32, check_u32, gauss, prepare_grey};
+use crate::{FlowError, gauss, prepare_grey};
 use rayon::prelude::*;
 use relievo_types::Image;
 use schemars::JsonSchema;
@@ -41,25 +41,32 @@ use serde::{Deserialize, Serialize};
 pub struct FdogParams {
     /// `σ_c`: standard deviation in pixels of the centre Gaussian of the DoG across the flow;
     /// it sets the line width. Kang: 1. Allowed 0.1 to 20.
+    #[schemars(range(min = 0.1, max = 20))]
     pub sigma_c: f32,
     /// `σ_s / σ_c`: the surround Gaussian's width relative to the centre's. Kang: 1.6 (the
     /// DoG then approximates a Laplacian of Gaussian). Allowed 1.01 to 10.
+    #[schemars(range(min = 1.01, max = 10))]
     pub sigma_s_ratio: f32,
     /// `ρ`: weight of the surround Gaussian, `f = G_σc − ρ G_σs`; below 1 it keeps flat
     /// regions free of lines. Kang: 0.99. Allowed 0 to 1.
+    #[schemars(range(min = 0, max = 1))]
     pub rho: f32,
     /// `σ_m`: standard deviation in pixels (arc length) of the Gaussian along the flow; larger
     /// values give longer, more coherent lines. Kang: 3. Allowed 0.1 to 20.
+    #[schemars(range(min = 0.1, max = 20))]
     pub sigma_m: f32,
     /// `τ`: threshold of `H̃ = 0 if H < 0 and 1 + tanh(H) < τ`; larger values give more lines.
     /// Kang: 0.5. Allowed 0 to 1.
+    #[schemars(range(min = 0, max = 1))]
     pub tau: f32,
     /// How many times the filter is applied, re-feeding the lines as black pixels of the
     /// original image (Kang's iterated FDoG). Default 1. Allowed 1 to 10.
+    #[schemars(range(min = 1, max = 10))]
     pub iterations: u32,
     /// Intensity of white for the filter: the grey values are multiplied by this. Kang's
     /// implementation filters 8-bit values, so the default is 255; the threshold `τ` assumes
     /// it. Allowed 1e-3 to 1e6.
+    #[schemars(range(min = 1e-3, max = 1e6))]
     pub intensity_scale: f32,
     /// Encode the linear luminance with the sRGB curve first, so the filter sees the grey
     /// values of the painting file (as in the thesis). Off: linear luminance.
@@ -82,18 +89,13 @@ impl Default for FdogParams {
 }
 
 impl FdogParams {
-    /// Checks every field against its documented range.
+    /// Checks every field against its range (declared once, on the field, in the schema
+    /// that also checks graph files).
     ///
     /// # Errors
     /// [`FlowError::Param`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), FlowError> {
-        check_f32("sigma_c", self.sigma_c, 0.1..=20.0)?;
-        check_f32("sigma_s_ratio", self.sigma_s_ratio, 1.01..=10.0)?;
-        check_f32("rho", self.rho, 0.0..=1.0)?;
-        check_f32("sigma_m", self.sigma_m, 0.1..=20.0)?;
-        check_f32("tau", self.tau, 0.0..=1.0)?;
-        check_u32("iterations", self.iterations, 1..=10)?;
-        check_f32("intensity_scale", self.intensity_scale, 1e-3..=1e6)
+        relievo_node::check_params(self).map_err(FlowError::from)
     }
 }
 

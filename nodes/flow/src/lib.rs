@@ -83,8 +83,8 @@ pub enum FlowError {
     #[error("parameter `{name}` {message}")]
     Param {
         /// The parameter's field name.
-        name: &'static str,
-        /// What is wrong, e.g. "must be in 1..=32, got 0".
+        name: String,
+        /// What is wrong, e.g. "must be ≤ 32, not 40".
         message: String,
     },
     /// The flow field is malformed.
@@ -104,52 +104,16 @@ pub enum FlowError {
     },
 }
 
-impl FlowError {
-    pub(crate) fn param(name: &'static str, message: impl Into<String>) -> Self {
-        FlowError::Param {
-            name,
-            message: message.into(),
-        }
-    }
-}
-
-/// Checks that `value` is finite and in `range`.
-pub(crate) fn check_f32(
-    name: &'static str,
-    value: f32,
-    range: std::ops::RangeInclusive<f32>,
-) -> Result<(), FlowError> {
-    if value.is_finite() && range.contains(&value) {
-        Ok(())
-    } else {
-        Err(FlowError::param(
-            name,
-            format!(
-                "must be in {}..={}, got {value}",
-                range.start(),
-                range.end()
-            ),
-        ))
-    }
-}
-
-/// Checks that `value` is in `range`.
-pub(crate) fn check_u32(
-    name: &'static str,
-    value: u32,
-    range: std::ops::RangeInclusive<u32>,
-) -> Result<(), FlowError> {
-    if range.contains(&value) {
-        Ok(())
-    } else {
-        Err(FlowError::param(
-            name,
-            format!(
-                "must be in {}..={}, got {value}",
-                range.start(),
-                range.end()
-            ),
-        ))
+impl From<relievo_node::ParamError> for FlowError {
+    fn from(e: relievo_node::ParamError) -> Self {
+        let name = e.param.unwrap_or_default();
+        // The message names the parameter first (`\`radius\` must be …`); keep the rest.
+        let message = e
+            .message
+            .strip_prefix(&format!("`{name}` "))
+            .unwrap_or(&e.message)
+            .to_string();
+        FlowError::Param { name, message }
     }
 }
 

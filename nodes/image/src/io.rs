@@ -31,7 +31,7 @@ use crate::gray::luminance;
 use crate::srgb;
 
 /// Default for [`DecodeOptions::max_pixels`]: 2²⁸ pixels (e.g. 16384 × 16384).
-pub const DEFAULT_MAX_PIXELS: u64 = 1 << 28;
+pub const DEFAULT_MAX_PIXELS: u64 = relievo_node::MAX_PIXELS;
 
 /// Which channels a decoded image has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

@@ -3,7 +3,7 @@
 
 use crate::io::{self, BitDepth, ChannelMode, DecodeOptions, EncodeOptions, Transfer};
 use crate::resize::{self, Filter};
-use relievo_node::{Io, NoParams, Node, NodeError, Ports, Registry};
+use relievo_node::{Io, MAX_PIXELS, NoParams, Node, NodeError, Ports, Registry, check_pixels};
 use relievo_types::Image;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -32,6 +32,7 @@ pub enum Channels {
 #[serde(default, deny_unknown_fields)]
 pub struct LoadParams {
     /// Image file (PNG, JPEG or TIFF; 8- or 16-bit), relative to the graph file.
+    #[schemars(length(min = 1))]
     pub path: String,
     /// Decode sRGB-encoded samples to linear light (turn off for data maps such as masks).
     pub linearize: bool,
@@ -103,8 +104,10 @@ pub enum SaveTransfer {
 #[serde(default, deny_unknown_fields)]
 pub struct SaveParams {
     /// Output PNG file, relative to the graph file; parent directories are created.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "file"))]
     pub path: String,
     /// Bits per sample: 8 or 16.
+    #[schemars(extend("enum" = [8, 16]))]
     pub bit_depth: u8,
     /// How samples are encoded.
     pub transfer: SaveTransfer,
@@ -183,12 +186,16 @@ pub enum ResizeFilter {
 #[serde(default, deny_unknown_fields)]
 pub struct ResizeParams {
     /// Target width in pixels.
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub width: Option<usize>,
     /// Target height in pixels.
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub height: Option<usize>,
     /// Scale so that the longer side has this many pixels.
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub max_side: Option<usize>,
     /// Scale factor for both sides.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub scale: Option<f64>,
     /// Resampling filter (in linear light, alpha premultiplied).
     pub filter: ResizeFilter,
@@ -209,6 +216,19 @@ impl Node for Resize {
     fn run(params: &ResizeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let img = io.input::<Image>("image")?;
         let (w, h) = target_size(params, img.width(), img.height())?;
+        let asked = asked_for(params);
+        check_pixels(&asked, w as u64, h as u64)?;
+        // The resampler's vertical pass makes a (source width) × (target height) image first.
+        check_pixels(
+            &format!(
+                "{asked} (resampling the {} × {} input first to its intermediate {} × {h})",
+                img.width(),
+                img.height(),
+                img.width()
+            ),
+            img.width() as u64,
+            h as u64,
+        )?;
         let filter = match params.filter {
             ResizeFilter::Nearest => Filter::Nearest,
             ResizeFilter::Triangle => Filter::Triangle,
@@ -220,6 +240,24 @@ impl Node for Resize {
         io.set("image", out);
         Ok(())
     }
+}
+
+/// The parameters that set the size, as written, e.g. `width: 100000, height: 100000`.
+fn asked_for(p: &ResizeParams) -> String {
+    let mut parts = Vec::new();
+    if let Some(v) = p.width {
+        parts.push(format!("width: {v}"));
+    }
+    if let Some(v) = p.height {
+        parts.push(format!("height: {v}"));
+    }
+    if let Some(v) = p.max_side {
+        parts.push(format!("max_side: {v}"));
+    }
+    if let Some(v) = p.scale {
+        parts.push(format!("scale: {v}"));
+    }
+    format!("`{}`", parts.join(", "))
 }
 
 fn target_size(p: &ResizeParams, w: usize, h: usize) -> Result<(usize, usize), NodeError> {
@@ -237,7 +275,9 @@ fn target_size(p: &ResizeParams, w: usize, h: usize) -> Result<(usize, usize), N
         ));
     }
     let aspect = |num: usize, den: usize, x: usize| {
-        ((x * num) as f64 / den as f64).round().max(1.0) as usize
+        ((x as f64) * (num as f64) / (den.max(1) as f64))
+            .round()
+            .max(1.0) as usize
     };
     Ok(match (p.max_side, p.scale, p.width, p.height) {
         (Some(m), ..) => resize::fit_size(w, h, m),
@@ -322,6 +362,50 @@ mod tests {
         assert!(target_size(&p(None, None, None, None), 4, 4).is_err());
         assert!(target_size(&p(Some(1), None, Some(2), None), 4, 4).is_err());
         assert!(target_size(&p(None, None, None, Some(-1.0)), 4, 4).is_err());
+    }
+
+    #[test]
+    fn huge_sizes_are_errors_naming_the_parameters() {
+        let mut r = Registry::new();
+        register(&mut r);
+        let kind = r.get("image.resize").unwrap();
+        let img = Image::filled(4, 3, 3, 0.5);
+        for (params, named) in [
+            ("(width: 100000, height: 100000)", "width: 100000, height: 100000"),
+            ("(scale: 1000000.0)", "scale: 1000000"),
+            ("(width: 268435456)", "width: 268435456"),
+            ("(height: 100000000)", "height: 100000000"),
+        ] {
+            let p = kind
+                .parse_params(Some(&relievo_ron::parse(params).unwrap()))
+                .unwrap();
+            let mut inputs = std::collections::BTreeMap::new();
+            inputs.insert("image", relievo_node::AnyValue::new(img.clone()));
+            let env = relievo_node::MemoryEnv::default();
+            let mut io = Io::new("r", &inputs, &kind.outputs, &env);
+            let e = kind.run(&p, &mut io).unwrap_err().to_string();
+            assert!(e.contains(named) && e.contains("limit"), "{params}: {e}");
+        }
+    }
+
+    #[test]
+    fn sizes_are_checked_against_the_schema_when_parsed() {
+        let mut r = Registry::new();
+        register(&mut r);
+        let kind = r.get("image.resize").unwrap();
+        for bad in ["(max_side: 0)", "(width: 0)", "(max_side: 1000000000)", "(scale: 0.0)", "(scale: NaN)", "(scale: -1.0)"] {
+            let e = kind
+                .parse_params(Some(&relievo_ron::parse(bad).unwrap()))
+                .unwrap_err();
+            assert!(e.span.is_some(), "{bad}: {e:?}");
+        }
+        let save = r.get("image.save").unwrap();
+        let e = save
+            .parse_params(Some(&relievo_ron::parse("(path: \"a.png\", bit_depth: 12)").unwrap()))
+            .unwrap_err();
+        assert!(e.message.contains("8 or 16"), "{}", e.message);
+        let e = save.parse_params(None).unwrap_err();
+        assert!(e.message.contains("`path` is required"), "{}", e.message);
     }
 
     #[test]

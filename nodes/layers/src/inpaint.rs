@@ -43,16 +43,21 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct InpaintParams {
     /// Patch radius `r`: patches are `(2r+1)²` pixels. At least 1.
+    #[schemars(range(min = 1, max = 64))]
     pub patch_radius: usize,
     /// Radius `R` of the neighbourhood `N(p)` for the structure sparsity (Xu & Sun use 25×25
     /// windows: `R = 12`). At least 1.
+    #[schemars(range(min = 1, max = 256))]
     pub sparsity_radius: usize,
     /// σ of the similarity weights `exp(−d/σ²)`, in opacity units (`d` is a mean squared
     /// opacity difference). Positive.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub sigma: f64,
     /// Rounds of nearest-patch projection after the priority fill.
+    #[schemars(range(max = 1000))]
     pub passes: usize,
     /// Dictionary patches are taken every `stride` pixels in x and y (1: all). At least 1.
+    #[schemars(range(min = 1, max = 4096))]
     pub stride: usize,
 }
 

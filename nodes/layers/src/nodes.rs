@@ -6,7 +6,7 @@ use crate::energy::{EdgeForm, EdgeNorm, Weights};
 use crate::order::search_order;
 use crate::solve::{SolveInput, SolveParams, solve};
 use crate::stack::LayerStack;
-use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_node::{Io, MAX_PIXELS, Node, NodeError, Ports, Registry};
 use relievo_nodes_flow::FlowField;
 use relievo_nodes_image::io::{EncodeOptions, encode_png};
 use relievo_nodes_image::srgb::{eotf, oetf};
@@ -29,15 +29,20 @@ pub fn register(r: &mut Registry) {
 #[serde(default, deny_unknown_fields)]
 pub struct SolveNodeParams {
     /// ω_polynomial: reconstruction of the painting by the composite (Eq. 4.3 and 4.9: 375).
+    #[schemars(range(min = 0))]
     pub w_polynomial: f64,
     /// ω_opaque: sparsity. E_opaque = −1/(mN) Σ (1 − α)², with Tan et al.'s minus sign: it
     /// rewards transparent layers, so each pixel's paint sits on few layers (1).
+    #[schemars(range(min = 0))]
     pub w_opaque: f64,
     /// ω_spatial: isotropic smoothness of opacity ‖∇α‖² (Eq. 4.3: 10; Eq. 4.9: 0).
+    #[schemars(range(min = 0))]
     pub w_spatial: f64,
     /// ω_flow: smoothness along the edge tangent flow, Eq. 4.6 (Eq. 4.9: 10); needs `flow`.
+    #[schemars(range(min = 0))]
     pub w_flow: f64,
     /// ω_edge: Laplacian of opacity along the coherent lines, Eq. 4.8 (Eq. 4.9: 1); needs `lines`.
+    #[schemars(range(min = 0))]
     pub w_edge: f64,
     /// Form of the coherent-line term: `SquaredLaplacian` (‖Lα‖², Eq. 4.8 as printed) or
     /// `Dirichlet` (αᵀLα).
@@ -46,28 +51,36 @@ pub struct SolveNodeParams {
     /// the other terms' means over pixels) or `Sum` (Eq. 4.8 as printed; far stronger).
     pub edge_norm: EdgeNorm,
     /// The image pyramid is halved until its longer side is at most this (the coarsest level).
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub coarsest_side: usize,
     /// Energy evaluations allowed per pyramid level (the coarsest level gets four times as many).
+    #[schemars(range(min = 1, max = 1_000_000))]
     pub max_evals: usize,
     /// Quasi-Newton memory (correction pairs).
+    #[schemars(range(min = 1, max = 100))]
     pub memory: usize,
     /// A level stops when an iteration lowers the energy by less than this fraction.
+    #[schemars(range(min = 0))]
     pub ftol: f64,
     /// A level stops when the projected gradient is below this.
+    #[schemars(range(min = 0))]
     pub pgtol: f64,
     /// Scale each unknown by its inverse curvature (needed for the stiff coherent-line term).
     pub scaling: bool,
     /// Stop at a low resolution for a quick look, e.g. to choose the palette size (thesis 6.3).
     pub preview: bool,
     /// Longer side of the preview resolution.
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub preview_side: usize,
     /// Opacity of every layer at the start of the coarsest level.
+    #[schemars(range(min = 0, max = 1))]
     pub initial_alpha: f64,
     /// Layer order: `Given` composites in the palette's order; `Search` tries swaps of two
     /// layers above the background (which stays) scored by preview solves and keeps the order that
     /// reconstructs the painting best (see `search_order`).
     pub order: OrderChoice,
     /// Longer side of the preview solves that score the orders in `Search`.
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub order_side: usize,
 }
 
@@ -330,6 +343,7 @@ pub struct SaveParams {
     /// Output directory, relative to the graph file. Writes `layer_0.png` … (RGBA: the layer's
     /// colour with its opacity as alpha; layer 0 is the opaque background), `alpha_1.png` …
     /// (opacity as grey) and `layers.png`, a contact sheet of every layer over a checkerboard.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "folder"))]
     pub dir: String,
 }
 
@@ -337,9 +351,12 @@ pub struct SaveParams {
 pub struct Save;
 impl Node for Save {
     const KIND: &'static str = "layers.save";
-    const VERSION: u32 = 1;
+    // 2: the folder is written (and recorded in the cache) as a whole.
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Saves a layer stack as PNGs: one RGBA image per layer, each opacity \
-        map as grey, and a contact sheet (every layer over a checkerboard, side by side).";
+        map as grey, and a contact sheet (every layer over a checkerboard, side by side).\n\
+        The folder is replaced as a whole, so no file of an earlier, larger stack stays behind; \
+        the node owns the folder (other outputs belong elsewhere).";
     type Params = SaveParams;
     fn ports(p: &mut Ports) {
         p.input::<LayerStack>("layers", "the layers to save");
@@ -349,29 +366,30 @@ impl Node for Save {
             return Err(NodeError::msg("layers.save needs `dir`"));
         }
         let stack = io.input::<LayerStack>("layers")?;
-        let dir = io.resolve(&params.dir);
         let opts = EncodeOptions::default();
+        let mut files = Vec::with_capacity(2 * stack.len());
         for i in 0..stack.len() {
-            io.write_file(
-                &dir.join(format!("layer_{i}.png")),
-                &encode_png(&stack.rgba(i), &opts)?,
-            )?;
+            files.push((
+                format!("layer_{i}.png"),
+                encode_png(&stack.rgba(i), &opts)?,
+            ));
             if i > 0 {
                 let linear = EncodeOptions {
                     transfer: relievo_nodes_image::io::Transfer::Linear,
                     ..opts
                 };
-                io.write_file(
-                    &dir.join(format!("alpha_{i}.png")),
-                    &encode_png(&stack.alpha_image(i), &linear)?,
-                )?;
+                files.push((
+                    format!("alpha_{i}.png"),
+                    encode_png(&stack.alpha_image(i), &linear)?,
+                ));
             }
         }
-        io.write_file(
-            &dir.join("layers.png"),
-            &encode_png(&contact_sheet(stack), &opts)?,
-        )?;
-        Ok(())
+        files.push((
+            "layers.png".to_string(),
+            encode_png(&contact_sheet(stack), &opts)?,
+        ));
+        // The folder is replaced whole: no layer file of an earlier, larger stack stays.
+        io.write_folder(&io.resolve(&params.dir), &files)
     }
 }
 
@@ -414,8 +432,10 @@ pub struct CoherentRmseParams {
     /// Label of the `baseline` column (e.g. `Eq. 4.3`).
     pub baseline_label: String,
     /// Optional CSV file (relative to the graph file): painting, layers, layer, one column per stack.
+    #[schemars(extend("x-relievo-output" = "file"))]
     pub csv: String,
     /// Optional text file with the readable table.
+    #[schemars(extend("x-relievo-output" = "file"))]
     pub table: String,
 }
 

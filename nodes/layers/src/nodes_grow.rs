@@ -6,7 +6,7 @@ use crate::inpaint::{InpaintParams, inpaint};
 use crate::nodes::{SolveInputs, SolveNodeParams, ordered};
 use crate::solve::SolveInput;
 use crate::stack::LayerStack;
-use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_node::{Io, MAX_PIXELS, Node, NodeError, Ports, Registry};
 use relievo_nodes_flow::FlowField;
 use relievo_nodes_palette::{ColorSet, Hull, Palette};
 use relievo_types::Image;
@@ -27,20 +27,25 @@ pub struct GrowNodeParams {
     pub solve: SolveNodeParams,
     /// Binarisation threshold τ (Algorithm 1, line 1): a layer is foreground where its opacity
     /// exceeds this.
+    #[schemars(extend("exclusiveMinimum" = 0, "exclusiveMaximum" = 1))]
     pub threshold: f64,
     /// Isolated regions smaller than this many pixels are not potential strokes.
     pub min_area: usize,
     /// At most this many colours are added.
+    #[schemars(range(max = 64))]
     pub max_new: usize,
     /// A shared region is merged into a layer when that layer's foreground around it reaches
     /// outside it by more than this fraction of its area (0: by any pixel).
+    #[schemars(range(min = 0))]
     pub merge_fraction: f64,
     /// A region whose mean colour is within this sRGB distance of a palette colour is passed over.
+    #[schemars(range(min = 0))]
     pub min_color_distance: f64,
     /// Where a new colour goes: `Search` (the position whose preview solve reconstructs best)
     /// or `Top`.
     pub insert: Insert,
     /// Longer side of the preview solves that score the insertion positions.
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub preview_side: usize,
 }
 

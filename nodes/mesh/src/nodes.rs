@@ -28,6 +28,7 @@ pub fn register(r: &mut Registry) {
 pub struct BuildParams {
     /// Decimation: blocks of `step × step` pixels wholly inside a stroke become one quad
     /// (1 = one cell per pixel).
+    #[schemars(range(min = 1, max = 4096))]
     pub step: u32,
 }
 
@@ -65,6 +66,7 @@ impl Node for Build {
 #[serde(default, deny_unknown_fields)]
 pub struct SavePathParams {
     /// Output file, relative to the graph file.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "file"))]
     pub path: String,
 }
 
@@ -125,8 +127,10 @@ impl Node for SaveGlb {
 #[serde(default, deny_unknown_fields)]
 pub struct SaveStlParams {
     /// Output file, relative to the graph file.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "file"))]
     pub path: String,
     /// Thickness of the base plate under the background plane, millimetres (> 0).
+    #[schemars(extend("exclusiveMinimum" = 0), range(max = 1000))]
     pub base_mm: f32,
 }
 
@@ -161,13 +165,18 @@ impl Node for SaveStl {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PreviewParams {
-    /// Longer side of each view, pixels.
+    /// Longer side of each view, pixels (at most 4096: three views of that side take about
+    /// 1.2 GB and a dozen seconds).
+    #[schemars(range(min = 1, max = 4096))]
     pub size: u32,
     /// Rotation of the two side views about the vertical axis, degrees (0–80).
+    #[schemars(range(min = 0, max = 80))]
     pub angle_deg: f32,
     /// Ambient light fraction in [0, 1].
+    #[schemars(range(min = 0, max = 1))]
     pub ambient: f32,
     /// Gap between the views, pixels.
+    #[schemars(range(max = 1024))]
     pub gap: u32,
 }
 

@@ -15,6 +15,7 @@ pub fn register(r: &mut Registry) {
 #[serde(default, deny_unknown_fields)]
 pub struct StrokesParams {
     /// Optional JSON report file, relative to the graph file; empty: write none.
+    #[schemars(extend("x-relievo-output" = "file"))]
     pub report: String,
 }
 

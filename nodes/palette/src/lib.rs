@@ -90,6 +90,7 @@ pub struct HullParams {
     /// clipped palette leaves the pixels more than `rms` outside, RMS in sRGB [0, 1] units).
     pub size: PaletteSize,
     /// `Auto` mode only: the most colours it may return.
+    #[schemars(range(min = 1, max = 256))]
     pub auto_max: u32,
     /// Layer order: `Auto` (background nearest the most common colour, then by decreasing
     /// luminance), `LightFirst`, `DarkFirst` or `Given([(r, g, b), ..])` (sRGB 0–255).
@@ -103,6 +104,7 @@ pub struct HullParams {
     pub clip: bool,
     /// `palette.hull` node only: also write the swatch as an 8-bit sRGB PNG to this path
     /// (relative to the graph file); empty (the default) writes nothing.
+    #[schemars(extend("x-relievo-output" = "file"))]
     pub swatch_png: String,
 }
 

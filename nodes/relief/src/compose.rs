@@ -26,23 +26,30 @@ pub enum Stacking {
 #[serde(default, deny_unknown_fields)]
 pub struct ComposeParams {
     /// Height of the highest point above the background plate, mm (> 0).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub depth_mm: f64,
     /// Physical width of the relief, mm (> 0); `mm_per_px = width_mm / width`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub width_mm: f64,
     /// Step per overlap level, mm (≥ 0); lowered where needed so the deepest chain's offset is
     /// at most `stack_fraction · depth_mm`.
+    #[schemars(range(min = 0))]
     pub layer_step_mm: f64,
     /// The largest share of `depth_mm` the stacking offsets may take, in `[0, 1)`; the rest is
     /// left to the stroke surfaces.
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 1))]
     pub stack_fraction: f64,
     /// How a stroke drawn over others is lifted.
     pub stacking: Stacking,
     /// Weight of the inflation in a stroke's surface (≥ 0).
+    #[schemars(range(min = 0))]
     pub inflation_weight: f64,
     /// Weight of the displacement in a stroke's surface (≥ 0).
+    #[schemars(range(min = 0))]
     pub displacement_weight: f64,
     /// A stroke lies over an earlier one where the earlier one's soft opacity is at least this
     /// on a pixel the later one owns.
+    #[schemars(range(min = 0, max = 1))]
     pub overlap_alpha: f64,
 }
 

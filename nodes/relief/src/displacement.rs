@@ -13,9 +13,11 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct DisplacementParams {
     /// Δ of Eq. 6.3, the inflation added under the square root (≥ 0; thesis default 0.2).
+    #[schemars(range(min = 0))]
     pub delta: f64,
     /// Opacities are clamped to `[alpha_min, 1]` before Eq. 6.3 (in (0, 1]; keeps the slope
     /// finite where a stroke is transparent).
+    #[schemars(extend("exclusiveMinimum" = 0), range(max = 1))]
     pub alpha_min: f64,
     /// Upwind order of the fast marching.
     pub order: Order,

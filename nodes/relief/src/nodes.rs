@@ -24,6 +24,7 @@ pub fn register(r: &mut Registry) {
 #[serde(default, deny_unknown_fields)]
 pub struct SaveHeightmapParams {
     /// Output PNG, relative to the graph file; the sidecar is the same path with `.json`.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "file"))]
     pub path: String,
 }
 
@@ -91,8 +92,10 @@ impl Node for Displacement {
 #[serde(default, deny_unknown_fields)]
 pub struct InflateNodeParams {
     /// Heights are `height_scale · √f` (no cues) or `height_scale · f` (with cues).
+    #[schemars(range(min = 0))]
     pub height_scale: f64,
     /// Weight per pixel of the heights integrated from slope cues (> 0).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub slope_weight: f64,
     /// Optional cues file (RON, see `relievo_nodes_relief::cues`), relative to the graph
     /// file; empty for none. Its content is part of the cache key.

@@ -26,6 +26,7 @@ pub struct TrappedBallNodeParams {
     pub threshold: f32,
     /// Ball radii in pixels, largest first: a ball of radius r does not pass edge gaps
     /// narrower than about 2r.
+    #[schemars(length(min = 1, max = 64), inner(range(min = 1, max = 1024)))]
     pub radii: Vec<u32>,
     /// Smallest region in non-edge pixels: smaller ball components wait for the next radius,
     /// smaller final regions are merged into the neighbour sharing the longest border.
@@ -116,13 +117,16 @@ pub enum Guide {
 #[serde(default, deny_unknown_fields)]
 pub struct SoftGuidedParams {
     /// Guided filter window radius r (window 2r + 1): the width of the soft transition.
+    #[schemars(range(max = 1024))]
     pub radius: u32,
     /// Guided filter regulariser ε on [0, 1] guide values squared: colour variance below it
     /// is smoothed over, above it the alpha follows the colour edges.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub eps: f32,
     /// Colour space of the guide.
     pub guide: Guide,
     /// Opacities below this become 0.
+    #[schemars(range(min = 0, max = 1))]
     pub floor: f32,
 }
 

@@ -13,11 +13,21 @@ pub fn register(r: &mut Registry) {
     crate::nodes_lstroke::register_lstroke(r);
 }
 
-/// Parameters of `strokes.save` and `strokes.load`.
+/// Parameters of `strokes.load`.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct FolderParams {
     /// Stroke-set folder, relative to the graph file.
+    #[schemars(length(min = 1))]
+    pub dir: String,
+}
+
+/// Parameters of `strokes.save`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SaveFolderParams {
+    /// Stroke-set folder, relative to the graph file; replaced as a whole on every save.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "folder"))]
     pub dir: String,
 }
 
@@ -25,36 +35,26 @@ pub struct FolderParams {
 pub struct Save;
 impl Node for Save {
     const KIND: &'static str = "strokes.save";
-    const VERSION: u32 = 1;
+    // 2: the folder is written (and recorded in the cache) as a whole.
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Saves a stroke set as a folder.\n\
         manifest.json (size, and per stroke: id, layer, sRGB colour, bbox [x0, y0, x1, y1) and \
         hard area), stroke_NNNNN.png (16-bit RGBA crop of each stroke: colour, soft opacity), \
         labels.png (16-bit grey label map, 0 = no stroke), painting.png (16-bit sRGB) and \
-        overlay.png (strokes in distinct colours over the painting). Every file is written \
-        atomically; old stroke files are not deleted.";
-    type Params = FolderParams;
+        overlay.png (strokes in distinct colours over the painting). The folder is replaced \
+        as a whole (written beside it, then renamed into place), so no stroke file of an \
+        earlier, larger set stays behind; the node owns the folder.";
+    type Params = SaveFolderParams;
     fn ports(p: &mut Ports) {
         p.input::<StrokeSet>("strokes", "the stroke set to save");
     }
-    fn run(params: &FolderParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &SaveFolderParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         if params.dir.is_empty() {
             return Err(NodeError::msg("strokes.save needs `dir`"));
         }
         let set = io.input::<StrokeSet>("strokes")?;
-        let dir = io.resolve(&params.dir);
-        // Keep the engine's own error (it names the file) rather than a wrapped copy.
-        let mut failed: Option<NodeError> = None;
-        let result = folder::save_folder(set, &dir, &mut |path, bytes| {
-            io.write_file(path, bytes).map_err(|e| {
-                let err = std::io::Error::other(e.message().to_owned());
-                failed = Some(e);
-                err
-            })
-        });
-        match (failed, result) {
-            (Some(e), _) => Err(e),
-            (None, r) => Ok(r?),
-        }
+        let files = folder::encode_folder(set)?;
+        io.write_folder(&io.resolve(&params.dir), &files)
     }
 }
 
@@ -169,7 +169,10 @@ mod tests {
         inputs.insert("strokes", AnyValue::new(tiny()));
         let save = r.get("strokes.save").unwrap();
         let mut io = Io::new("save", &inputs, &save.outputs, &env);
-        Save::run(&params, &mut io).unwrap();
+        let save_params = SaveFolderParams {
+            dir: params.dir.clone(),
+        };
+        Save::run(&save_params, &mut io).unwrap();
         let written = env.written.lock().unwrap().clone();
         assert_eq!(written.len(), 5);
         assert_eq!(written[4], tmp.path().join("out/set/manifest.json"));

@@ -76,14 +76,18 @@ pub enum MserPolarity {
 #[serde(default, deny_unknown_fields)]
 pub struct MserNodeParams {
     /// Δ: grey levels over which stability is measured.
+    #[schemars(range(min = 1, max = 255))]
     pub delta: u32,
     /// Smallest region, pixels.
+    #[schemars(range(min = 1))]
     pub min_area: u32,
     /// Largest region, pixels.
     pub max_area: u32,
     /// Largest accepted area variation.
+    #[schemars(range(min = 0))]
     pub max_variation: f64,
     /// OpenCV's min_diversity (accepted in [0, 1]; OpenCV ignores it on grey images).
+    #[schemars(range(min = 0, max = 1))]
     pub min_diversity: f64,
     /// Which regions.
     pub polarity: MserPolarity,
@@ -158,14 +162,18 @@ pub enum Coverage {
 #[serde(default, deny_unknown_fields)]
 pub struct MserCoherentParams {
     /// Δ in opacity levels of 1/255.
+    #[schemars(range(min = 1, max = 255))]
     pub delta: u32,
     /// Smallest region, pixels.
+    #[schemars(range(min = 1))]
     pub min_area: u32,
     /// Largest region, pixels.
     pub max_area: u32,
     /// Largest accepted γ of Eq. 4.11.
+    #[schemars(range(min = 0))]
     pub max_variation: f64,
     /// Regions whose threshold opacity is at most this are background and dropped.
+    #[schemars(range(min = 0, max = 1))]
     pub background: f32,
     /// Form of Eq. 4.11's coverage term.
     pub coverage: Coverage,
@@ -266,6 +274,7 @@ impl Node for MserCoherent {
 pub struct CollectNodeParams {
     /// A region is dropped when more than this fraction of it already belongs to a kept stroke
     /// of its layer (nested MSER regions: the most stable is kept).
+    #[schemars(range(min = 0, max = 1))]
     pub max_overlap: f64,
     /// Strokes smaller than this many pixels are dropped.
     pub min_area: usize,

@@ -34,16 +34,20 @@ pub struct PaintNodeParams {
     /// Seed of every random choice (coverage target, strokes, light, augmentation).
     pub seed: u64,
     /// Stop when a random share in `[min, max]` of the canvas is covered (thesis: 0.7–1).
+    #[schemars(inner(range(min = 0, max = 1)))]
     pub coverage: [f32; 2],
     /// At most this many strokes are kept (0 = one per 8 pixels); strokes tried are capped at
     /// four times this.
+    #[schemars(range(max = 65535))]
     pub max_strokes: usize,
     /// Stroke length as a share of the painting's longer side, `[min, max]`, log-uniform.
+    #[schemars(inner(range(min = 0.001, max = 1)))]
     pub stroke_size: [f32; 2],
     /// Direction towards the light `[x, y, z]` (x right, y down, z > 0 towards the viewer);
     /// unset: random from the seed.
     pub light: Option<[f32; 3]>,
     /// Relief strength of the lighting (0 = flat, no shading).
+    #[schemars(range(min = 0))]
     pub relief: f32,
     /// Apply data augmentation (flips, rotations, distortion, noise, hue shift).
     pub augment: bool,
