@@ -210,13 +210,24 @@ fn exec_options(a: &RunArgs, graph: &relievo_graph::Graph) -> Result<ExecOptions
         }
     }
     Ok(ExecOptions {
-        jobs: a.jobs,
+        jobs: jobs(a.jobs),
         runs_dir: (!a.no_record).then(|| graph_dir(&a.graph.graph).join(".relievo").join("runs")),
         targets,
         tool_version: crate::VERSION.to_string(),
         git_commit: crate::git_commit(),
         overrides: a.graph.set.iter().map(ToString::to_string).collect(),
     })
+}
+
+/// `--jobs`, capped at the cores of this machine (with a warning).
+fn jobs(requested: usize) -> usize {
+    let (n, capped) = relievo_exec::effective_jobs(requested);
+    if capped {
+        eprintln!(
+            "warning: --jobs {requested} is more than the {n} cores available here; using {n}"
+        );
+    }
+    n
 }
 
 fn cmd_run(a: &RunArgs, registry: &Registry) -> i32 {
@@ -239,7 +250,7 @@ fn cmd_run(a: &RunArgs, registry: &Registry) -> i32 {
         Ok(o) => o,
         Err(c) => return c,
     };
-    let reporter = CliReporter::new(a.quiet);
+    let reporter = CliReporter::new(a.quiet, &a.graph.graph);
     let report = execute(&graph, &store, &opts, &reporter);
     reporter.summary("run", &report);
     if report.ok() { 0 } else { 1 }
@@ -263,7 +274,7 @@ fn cmd_watch(a: &WatchArgs, registry: &Registry) -> i32 {
             Err(c) => return c,
         },
         Err(_) => ExecOptions {
-            jobs: r.jobs,
+            jobs: jobs(r.jobs),
             runs_dir: (!r.no_record)
                 .then(|| graph_dir(&r.graph.graph).join(".relievo").join("runs")),
             tool_version: crate::VERSION.to_string(),
@@ -279,7 +290,7 @@ fn cmd_watch(a: &WatchArgs, registry: &Registry) -> i32 {
         debounce: Duration::from_millis(a.debounce_ms),
         max_idle: a.max_idle_s.map(Duration::from_secs_f64),
     };
-    let reporter = CliReporter::new(r.quiet);
+    let reporter = CliReporter::new(r.quiet, &r.graph.graph);
     eprintln!("watching {} (Ctrl-C to stop)", r.graph.graph.display());
     let mut passes = 0usize;
     let result = watch(&opts, registry, &store, &reporter, &mut |p| {
@@ -395,7 +406,12 @@ fn describe_kind(k: &NodeKind, out: &mut String) {
         let _ = writeln!(out, "    (none)");
     }
     for p in &k.params {
-        let _ = writeln!(out, "    {:<14} {} = {}", p.name, p.ty, p.default);
+        let allowed = if p.constraint.is_empty() {
+            String::new()
+        } else {
+            format!("  (allowed: {})", p.constraint)
+        };
+        let _ = writeln!(out, "    {:<14} {} = {}{allowed}", p.name, p.ty, p.default);
         for line in p.doc.lines() {
             let _ = writeln!(out, "        {line}");
         }
@@ -411,7 +427,10 @@ fn cmd_nodes(kind: Option<&str>, registry: &Registry) -> i32 {
                 let hint = relievo_node::did_you_mean(name, &registry.names())
                     .map(|s| format!(" (did you mean `{s}`?)"))
                     .unwrap_or_default();
-                eprintln!("error: unknown node kind `{name}`{hint}");
+                eprintln!(
+                    "error: unknown node kind `{}`{hint}",
+                    render::clip(name, 200)
+                );
                 return 2;
             }
         },
@@ -522,12 +541,18 @@ fn cmd_cache(c: CacheCommand) -> i32 {
 struct CliReporter {
     multi: MultiProgress,
     quiet: bool,
+    /// The graph file, to say where a failed node is written.
+    graph: String,
 }
 
 impl CliReporter {
-    fn new(quiet: bool) -> Self {
+    fn new(quiet: bool, graph: &Path) -> Self {
         let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
-        CliReporter { multi, quiet }
+        CliReporter {
+            multi,
+            quiet,
+            graph: graph.display().to_string(),
+        }
     }
 
     fn line(&self, s: &str) {
@@ -577,11 +602,25 @@ impl Reporter for CliReporter {
                 "  computed  {:<20} {:<18} {ms:>9.1} ms",
                 node.id, node.kind.kind
             ),
+            Status::Cached if r.restored > 0 => format!(
+                "  cached    {:<20} {:<18} {ms:>9.1} ms  (wrote {} output{} again from the cache)",
+                node.id,
+                node.kind.kind,
+                r.restored,
+                if r.restored == 1 { "" } else { "s" }
+            ),
             Status::Cached => format!(
                 "  cached    {:<20} {:<18} {ms:>9.1} ms",
                 node.id, node.kind.kind
             ),
-            Status::Failed(e) => format!("  FAILED    {:<20} {:<18} {e}", node.id, node.kind.kind),
+            Status::Failed(e) => format!(
+                "  FAILED    {:<20} {:<18} {} ({}:{})",
+                node.id,
+                node.kind.kind,
+                render::clip(e, 2000),
+                self.graph,
+                node.line
+            ),
             Status::Skipped(up) => format!(
                 "  skipped   {:<20} {:<18} (upstream `{up}` failed)",
                 node.id, node.kind.kind
