@@ -218,7 +218,17 @@ fn nodes_lists_kinds_with_ports_params_defaults_and_docs() {
     }
     let o = relievo(&["nodes", "image.save"], p.path());
     let s = stdout(&o);
-    assert!(s.contains("bit_depth      u8 = 8"), "{s}");
+    assert!(s.contains("bit_depth      8 | 16 = 8"), "{s}");
+    assert!(
+        s.contains("path           string = \"\"  (allowed: non-empty)"),
+        "{s}"
+    );
+    let o = relievo(&["nodes", "image.resize"], p.path());
+    assert!(
+        stdout(&o).contains("max_side       Option<usize> = None  (allowed: 1 ..= 268435456)"),
+        "{}",
+        stdout(&o)
+    );
     assert!(s.contains("Bits per sample: 8 or 16."), "{s}");
     assert!(s.contains("image          Image"), "{s}");
     let o = relievo(&["nodes", "image.sav"], p.path());
@@ -232,16 +242,17 @@ fn cache_stats_and_gc() {
     relievo(&["run", "graphs/g.ron"], p.path());
     let o = relievo(&["cache", "stats", "graphs/g.ron"], p.path());
     let s = stdout(&o);
-    assert!(s.contains("objects:     2"), "{s}");
+    // Two values and the copy of the saved PNG (for restoring it elsewhere).
+    assert!(s.contains("objects:     3"), "{s}");
     let o = relievo(
         &["cache", "gc", "graphs/g.ron", "--max-size", "0"],
         p.path(),
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("removed 2 objects"), "{}", stdout(&o));
+    assert!(stdout(&o).contains("removed 3 objects"), "{}", stdout(&o));
     let o = relievo(&["run", "graphs/g.ron"], p.path());
     assert!(
-        stderr(&o).contains("2 computed, 1 cached"),
+        stderr(&o).contains("3 computed, 0 cached"),
         "after gc the values are recomputed: {}",
         stderr(&o)
     );

@@ -63,18 +63,19 @@ fn layers_graph_writes_every_layer_the_recomposite_and_the_error_map() {
     let t = tree();
     assert_ok(&run(t.path(), "graphs/layers.ron"));
     let out = t.path().join("out/layers");
+    let stack = out.join("stack");
     // Five palette colours: five RGBA layers, four opacity maps, all at the painting's size.
     for i in 0..5 {
-        assert_eq!(png_size(&out.join(format!("layer_{i}.png"))), (194, 256));
+        assert_eq!(png_size(&stack.join(format!("layer_{i}.png"))), (194, 256));
     }
     for i in 1..5 {
-        assert_eq!(png_size(&out.join(format!("alpha_{i}.png"))), (194, 256));
+        assert_eq!(png_size(&stack.join(format!("alpha_{i}.png"))), (194, 256));
     }
-    assert!(!out.join("layer_5.png").exists());
+    assert!(!stack.join("layer_5.png").exists());
     for f in ["recomposite.png", "error.png", "lines.png", "flow.png"] {
         assert_eq!(png_size(&out.join(f)), (194, 256), "{f}");
     }
-    assert!(out.join("layers.png").exists() && out.join("palette.png").exists());
+    assert!(stack.join("layers.png").exists() && out.join("palette.png").exists());
     // Nothing is stale: a second run is all cache hits.
     let again = run(t.path(), "graphs/layers.ron");
     assert_ok(&again);

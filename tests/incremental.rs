@@ -233,17 +233,27 @@ fn a_deleted_output_file_is_written_again() {
         "load": (kind: "image.load", params: (path: "tiny.png")),
         "save": (kind: "image.save", params: (path: "out/copy.png"), inputs: {"image": "load.image"}),
     })"#;
-    h.run(src);
+    let first = h.run(src);
     let out = h.path().join("out/copy.png");
-    assert!(out.exists());
+    let written = std::fs::read(&out).unwrap();
     assert!(h.run(src).computed().is_empty());
+    // Deleted: written again from the cache's copy, without running the node.
     std::fs::remove_file(&out).unwrap();
     let r = h.run(src);
-    assert_eq!(r.computed(), ["save"]);
-    assert!(out.exists());
+    assert!(r.computed().is_empty());
+    assert_eq!(r.node("save").unwrap().restored, 1);
+    assert_eq!(std::fs::read(&out).unwrap(), written);
     // A hand-edited output file is also rewritten.
     std::fs::write(&out, b"not a png").unwrap();
+    assert_eq!(h.run(src).node("save").unwrap().restored, 1);
+    assert_eq!(std::fs::read(&out).unwrap(), written);
+    // With the copy gone from the cache as well, the node runs again.
+    let key = first.node("save").unwrap().key.unwrap();
+    let rec = h.store.get_key(&key).unwrap().unwrap();
+    std::fs::remove_file(h.store.object_path(&rec.files[0].hash)).unwrap();
+    std::fs::remove_file(&out).unwrap();
     assert_eq!(h.run(src).computed(), ["save"]);
+    assert_eq!(std::fs::read(&out).unwrap(), written);
 }
 
 #[test]

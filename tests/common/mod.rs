@@ -133,6 +133,63 @@ impl Node for Steps {
     }
 }
 
+/// Parameters of `test.write`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct WriteParams {
+    /// Output file, relative to the graph file.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "file"))]
+    pub path: String,
+}
+
+/// `test.write`: writes `x` as text to `path`.
+pub struct WriteFile;
+impl Node for WriteFile {
+    const KIND: &'static str = "test.write";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Writes a number to a file.";
+    type Params = WriteParams;
+    fn ports(p: &mut Ports) {
+        p.input::<f64>("x", "the number");
+    }
+    fn run(p: &WriteParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let x = *io.input::<f64>("x")?;
+        io.write_file(&io.resolve(&p.path), format!("{x}\n").as_bytes())
+    }
+}
+
+/// Parameters of `test.write_dir`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct WriteDirParams {
+    /// Output folder, relative to the graph file.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "folder"))]
+    pub dir: String,
+}
+
+/// `test.write_dir`: writes a folder of `x` files `f_0.txt` … (like a stroke-set folder).
+pub struct WriteDir;
+impl Node for WriteDir {
+    const KIND: &'static str = "test.write_dir";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Writes a folder with one file per unit of x.";
+    type Params = WriteDirParams;
+    fn ports(p: &mut Ports) {
+        p.input::<f64>("x", "how many files");
+    }
+    fn run(p: &WriteDirParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let n = *io.input::<f64>("x")? as usize;
+        let files: Vec<(String, Vec<u8>)> = (0..n)
+            .map(|i| (format!("f_{i}.txt"), format!("{i} of {n}\n").into_bytes()))
+            .chain(std::iter::once((
+                "manifest.txt".to_string(),
+                format!("{n}\n").into_bytes(),
+            )))
+            .collect();
+        io.write_folder(&io.resolve(&p.dir), &files)
+    }
+}
+
 /// The standard registry plus the test kinds.
 pub fn registry() -> Registry {
     let mut r = relievo::registry();
@@ -140,7 +197,9 @@ pub fn registry() -> Registry {
         .add::<Add>()
         .add::<Floor>()
         .add::<Fail>()
-        .add::<Steps>();
+        .add::<Steps>()
+        .add::<WriteFile>()
+        .add::<WriteDir>();
     r
 }
 
@@ -180,6 +239,22 @@ impl Harness {
 
     pub fn run(&self, src: &str) -> RunReport {
         self.run_jobs(src, 2)
+    }
+
+    /// Runs `src` as if it were a graph file in the folder `dir` (relative paths resolve
+    /// there), on this harness's cache.
+    pub fn run_in(&self, dir: &Path, src: &str) -> RunReport {
+        let g = load_str(src, "test.ron", dir, &self.registry, &[])
+            .unwrap_or_else(|e| panic!("graph errors: {e:?}"));
+        execute(
+            &g,
+            &self.store,
+            &ExecOptions {
+                jobs: 2,
+                ..ExecOptions::default()
+            },
+            &SilentReporter,
+        )
     }
 
     pub fn run_jobs(&self, src: &str, jobs: usize) -> RunReport {
