@@ -21,7 +21,10 @@ pub fn clip(s: &str, max: usize) -> String {
     }
     let head: String = s.chars().take(max * 2 / 3).collect();
     let tail: String = s.chars().skip(n - max / 3).collect();
-    format!("{head}…({} characters cut)…{tail}", n - head.chars().count() - max / 3)
+    format!(
+        "{head}…({} characters cut)…{tail}",
+        n - head.chars().count() - max / 3
+    )
 }
 
 /// A graph error as a compiler-style diagnostic: message, `file:line:col`, the source line
@@ -99,7 +102,11 @@ fn cut_line(
         .collect();
     let total = line.chars().count();
     let lead = if from > 0 { "…" } else { "" };
-    let trail = if from + 2 * CONTEXT < total { "…" } else { "" };
+    let trail = if from + 2 * CONTEXT < total {
+        "…"
+    } else {
+        ""
+    };
     let span_chars = src[start..end.min(line_end)].chars().count().max(1);
     let caret_len = span_chars.min(2 * CONTEXT - (col - from));
     let num = e.line.to_string();

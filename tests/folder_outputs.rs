@@ -118,7 +118,11 @@ fn temp_files_of_dead_processes_are_removed_by_the_next_run() {
     std::fs::write(dead_dir.join("f_0.txt"), b"half").unwrap();
     std::fs::write(&live, b"being written").unwrap();
     let r = h.run(src);
-    assert_eq!(r.computed(), Vec::<&str>::new(), "all hits, and still swept");
+    assert_eq!(
+        r.computed(),
+        Vec::<&str>::new(),
+        "all hits, and still swept"
+    );
     assert!(!dead_file.exists());
     assert!(!dead_dir.exists());
     assert!(live.exists(), "a live writer's temp file is kept");

@@ -42,7 +42,10 @@ fn parse_checked(text: &str) {
     let r = relievo_ron::parse(text);
     assert!(t0.elapsed() < BOUND, "parse took {:?}", t0.elapsed());
     if let Err(e) = r {
-        assert!(e.span.start <= text.len() && e.span.end <= text.len() + 4, "{e:?}");
+        assert!(
+            e.span.start <= text.len() && e.span.end <= text.len() + 4,
+            "{e:?}"
+        );
         assert!(!e.message.is_empty());
     }
 }

@@ -52,7 +52,11 @@ fn the_same_graph_in_two_folders_on_one_cache_writes_both() {
     let t = project(&["x1", "x2"]);
     let o = relievo(&["run", "x1/g.ron", "--cache", "c"], t.path());
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("5 computed, 0 cached"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("5 computed, 0 cached"),
+        "{}",
+        stderr(&o)
+    );
     let o = relievo(&["run", "x2/g.ron", "--cache", "c"], t.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
@@ -66,7 +70,11 @@ fn the_same_graph_in_two_folders_on_one_cache_writes_both() {
     }
     // The first folder's files are still right, and a rerun there restores nothing.
     let o = relievo(&["run", "x1/g.ron", "--cache", "c"], t.path());
-    assert!(!stderr(&o).contains("again from the cache"), "{}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("again from the cache"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -93,7 +101,9 @@ fn a_sweep_of_many_folders_on_one_cache_gives_every_folder_its_files() {
         "file": (kind: "test.write", params: (path: "out/value.txt"), inputs: {"x": "plus.y"}),
         "folder": (kind: "test.write_dir", params: (dir: "out/set"), inputs: {"x": "plus.y"}),
     })"#;
-    let folders: Vec<_> = (0..8).map(|i| h.path().join(format!("sweep/{i:02}"))).collect();
+    let folders: Vec<_> = (0..8)
+        .map(|i| h.path().join(format!("sweep/{i:02}")))
+        .collect();
     for (i, dir) in folders.iter().enumerate() {
         std::fs::create_dir_all(dir).unwrap();
         let r = h.run_in(dir, src);

@@ -57,7 +57,17 @@ fn watcher_follows_rename_over_edits_and_survives_a_broken_graph() {
         max_idle: Some(Duration::from_secs(3)),
     };
     let mut seen: Vec<Seen> = Vec::new();
+    let mut restored: Vec<Vec<String>> = Vec::new();
     watch(&opts, &reg, &store, &SilentReporter, &mut |p| {
+        restored.push(match p {
+            Pass::Ran { report, .. } => report
+                .nodes
+                .iter()
+                .filter(|n| n.restored > 0)
+                .map(|n| n.id.clone())
+                .collect(),
+            Pass::Invalid { .. } => Vec::new(),
+        });
         seen.push(match p {
             Pass::Ran { report, .. } => Seen::Ran(
                 sorted(report.computed())
@@ -97,9 +107,10 @@ fn watcher_follows_rename_over_edits_and_survives_a_broken_graph() {
         "{:?}",
         seen[2]
     );
-    // Back to 8 bits: the cached record of the first pass no longer matches the file on disk
-    // (pass 2 overwrote it), so `save` re-runs; nothing else does.
-    assert_eq!(seen[3], ran(&["save"]));
+    // Back to 8 bits: the first pass's cache entry is a hit, but the file on disk is pass 2's,
+    // so `save`'s output is written again from the cache; nothing runs.
+    assert_eq!(seen[3], ran(&[]));
+    assert_eq!(restored[3], ["save"]);
     assert_eq!(
         seen[4],
         ran(&["gray", "load", "save"]),

@@ -7,7 +7,11 @@ fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         c ^= u32::from(b);
         for _ in 0..8 {
-            c = if c & 1 == 1 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            c = if c & 1 == 1 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
         }
     }
     !c
@@ -97,7 +101,9 @@ pub fn gradient(w: u32, h: u32, color_type: u8, bit_depth: u8) -> Vec<u8> {
     let bytes_per = usize::from(bit_depth.max(8) / 8);
     let n = w as usize * h as usize * channels * bytes_per;
     let pixels: Vec<u8> = (0..n).map(|i| (i * 37 % 251) as u8).collect();
-    let palette: Vec<u8> = (0..256).flat_map(|i| [i as u8, (255 - i) as u8, 128]).collect();
+    let palette: Vec<u8> = (0..256)
+        .flat_map(|i| [i as u8, (255 - i) as u8, 128])
+        .collect();
     png(
         w,
         h,

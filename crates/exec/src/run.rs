@@ -711,7 +711,12 @@ impl Run<'_> {
         i: usize,
         force: bool,
     ) -> Result<
-        (ContentHash, Status, BTreeMap<&'static str, ContentHash>, usize),
+        (
+            ContentHash,
+            Status,
+            BTreeMap<&'static str, ContentHash>,
+            usize,
+        ),
         (Option<ContentHash>, String),
     > {
         let node = &self.graph.nodes[i];

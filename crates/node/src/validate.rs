@@ -100,10 +100,7 @@ fn describe_at(schema: &Json, root: &Json, depth: &mut usize) -> String {
         }
     }
     if let Some(items) = s.get("prefixItems").and_then(Json::as_array) {
-        let inner: Vec<String> = items
-            .iter()
-            .map(|i| describe_at(i, root, depth))
-            .collect();
+        let inner: Vec<String> = items.iter().map(|i| describe_at(i, root, depth)).collect();
         if inner.iter().any(|i| !i.is_empty()) {
             let shown: Vec<&str> = inner
                 .iter()
@@ -219,7 +216,9 @@ struct Walk<'a> {
 fn field<'r>(ron: Option<&'r RonNode>, name: &str) -> Option<&'r RonNode> {
     let ron = unwrap_option(ron?);
     match &ron.value {
-        RonValue::Struct { fields, .. } => fields.iter().find(|(k, _)| k.name == name).map(|f| &f.1),
+        RonValue::Struct { fields, .. } => {
+            fields.iter().find(|(k, _)| k.name == name).map(|f| &f.1)
+        }
         RonValue::Map(entries) => entries
             .iter()
             .find(|(k, _)| matches!(&k.value, RonValue::Str(s) | RonValue::Ident(s) if s == name))
@@ -282,7 +281,10 @@ fn shape_matches(v: &Json, alt: &Json) -> bool {
         return e.contains(v);
     }
     if let (Some(req), Json::Object(m)) = (alt.get("required").and_then(Json::as_array), v) {
-        return req.iter().filter_map(Json::as_str).all(|k| m.contains_key(k));
+        return req
+            .iter()
+            .filter_map(Json::as_str)
+            .all(|k| m.contains_key(k));
     }
     true
 }
@@ -305,10 +307,16 @@ impl Walk<'_> {
         } else {
             ""
         };
-        let message = if name.is_empty() {
-            format!("the parameters {what}, not {shown}{default}")
+        // "is required" says all there is to say about an empty value.
+        let not = if what.starts_with("is required") {
+            String::new()
         } else {
-            format!("`{name}` {what}, not {shown}{default}")
+            format!(", not {shown}{default}")
+        };
+        let message = if name.is_empty() {
+            format!("the parameters {what}{not}")
+        } else {
+            format!("`{name}` {what}{not}")
         };
         Err(ParamError {
             message,
@@ -430,7 +438,12 @@ impl Walk<'_> {
             if let Some(hi) = s.get("maxLength").and_then(Json::as_u64)
                 && n > hi
             {
-                return self.fail(path, written, v, format!("must have at most {hi} characters"));
+                return self.fail(
+                    path,
+                    written,
+                    v,
+                    format!("must have at most {hi} characters"),
+                );
             }
         }
         if let Some(items) = v.as_array() {
@@ -573,7 +586,9 @@ mod tests {
 
     fn err(src: &str) -> (String, String) {
         let e = parse_text::<P>(src).unwrap_err();
-        let span = e.span.map_or(String::new(), |s| src[s.start..s.end].to_string());
+        let span = e
+            .span
+            .map_or(String::new(), |s| src[s.start..s.end].to_string());
         (e.message, span)
     }
 
@@ -613,7 +628,10 @@ mod tests {
             err("(radii: [3, 10])"),
             ("`radii[1]` must be ≤ 9, not 10".into(), "10".into())
         );
-        assert_eq!(err("(radii: [])").0, "`radii` must have at least 1 item, not []");
+        assert_eq!(
+            err("(radii: [])").0,
+            "`radii` must have at least 1 item, not []"
+        );
         assert_eq!(
             err("(inner: (w: -1.0))"),
             ("`inner.w` must be ≥ 0, not -1".into(), "-1.0".into())
@@ -643,15 +661,25 @@ mod tests {
         #[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
         #[serde(default)]
         struct Q {
+            /// Count.
+            #[schemars(range(min = 1))]
+            n: u32,
+        }
+        #[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
+        #[serde(default)]
+        struct R {
             /// Required.
             #[schemars(length(min = 1))]
             path: String,
         }
         let s = schema::<Q>();
         let e = parse::<Q>(None, &specs::<Q>(&s), &s).unwrap_err();
-        assert_eq!(e.message, "`path` is required (it must not be empty), not \"\" (the default)");
+        assert_eq!(e.message, "`n` must be ≥ 1, not 0 (the default)");
         assert_eq!(e.span, None);
-        assert_eq!(e.param.as_deref(), Some("path"));
+        assert_eq!(e.param.as_deref(), Some("n"));
+        let s = schema::<R>();
+        let e = parse::<R>(None, &specs::<R>(&s), &s).unwrap_err();
+        assert_eq!(e.message, "`path` is required (it must not be empty)");
     }
 
     #[test]
@@ -681,7 +709,10 @@ mod tests {
         assert_eq!(get("scale"), "> 0");
         assert_eq!(get("radii"), "at least 1 item, each 1 ..= 9");
         assert_eq!(get("free"), "");
-        let depth = specs::<P>(&s).into_iter().find(|p| p.name == "depth").unwrap();
+        let depth = specs::<P>(&s)
+            .into_iter()
+            .find(|p| p.name == "depth")
+            .unwrap();
         assert_eq!(depth.ty, "8 | 16");
     }
 }

@@ -653,7 +653,11 @@ mod tests {
 
     #[test]
     fn nesting_is_limited_with_a_located_error() {
-        let ok = format!("{}1{}", "(".repeat(MAX_DEPTH - 1), ")".repeat(MAX_DEPTH - 1));
+        let ok = format!(
+            "{}1{}",
+            "(".repeat(MAX_DEPTH - 1),
+            ")".repeat(MAX_DEPTH - 1)
+        );
         assert!(parse(&ok).is_ok());
         for n in [MAX_DEPTH, 10_000, 100_000] {
             let src = format!("{}1{}", "[".repeat(n), "]".repeat(n));
@@ -678,12 +682,20 @@ mod tests {
     fn a_missing_closing_quote_is_called_an_unterminated_string() {
         let src = "(a: (p: \"x.png), b: \"c\")";
         let e = parse(src).unwrap_err();
-        assert!(e.message.starts_with("unterminated string"), "{}", e.message);
+        assert!(
+            e.message.starts_with("unterminated string"),
+            "{}",
+            e.message
+        );
         assert_eq!(e.span.start, src.find('"').unwrap());
         assert!(e.help.unwrap().contains("right before `c`"));
         let src = "Graph(nodes: {\n  \"a\": (kind: \"x),\n  \"b\": (kind: \"y\"),\n})";
         let e = parse(src).unwrap_err();
-        assert!(e.message.starts_with("unterminated string"), "{}", e.message);
+        assert!(
+            e.message.starts_with("unterminated string"),
+            "{}",
+            e.message
+        );
         assert!(e.help.unwrap().contains("line break"));
         // A string followed by a separator is not suspected.
         let e = parse("(a: \"x\" 1)").unwrap_err();

@@ -20,7 +20,11 @@ fn temp_name() -> String {
     let nanos = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
-    format!("{TEMP_PREFIX}{}-{n}-{nanos}-{}", std::process::id(), host_tag())
+    format!(
+        "{TEMP_PREFIX}{}-{n}-{nanos}-{}",
+        std::process::id(),
+        host_tag()
+    )
 }
 
 /// Eight hex digits naming this machine (a hash of its host name; `0…` when unknown).
@@ -239,7 +243,10 @@ fn fill_dir(tmp: &Path, files: &[(String, Vec<u8>)]) -> io::Result<()> {
         let path = tmp.join(name);
         let sub = parent_dir(&path);
         fs::create_dir_all(sub)?;
-        let mut f = OpenOptions::new().write(true).create_new(true).open(&path)?;
+        let mut f = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)?;
         f.write_all(bytes)?;
         f.sync_all()?;
     }

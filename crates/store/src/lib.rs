@@ -488,9 +488,7 @@ impl Store {
             let dangling = match serde_json::from_slice::<KeyRecord>(&bytes) {
                 Ok(rec) => {
                     rec.outputs.values().any(|o| !self.has_object(&o.hash))
-                        || rec
-                            .written_files()
-                            .any(|f| evicted.contains(&f.hash))
+                        || rec.written_files().any(|f| evicted.contains(&f.hash))
                 }
                 Err(_) => {
                     self.corrupt.fetch_add(1, Ordering::Relaxed);

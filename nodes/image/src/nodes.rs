@@ -371,7 +371,10 @@ mod tests {
         let kind = r.get("image.resize").unwrap();
         let img = Image::filled(4, 3, 3, 0.5);
         for (params, named) in [
-            ("(width: 100000, height: 100000)", "width: 100000, height: 100000"),
+            (
+                "(width: 100000, height: 100000)",
+                "width: 100000, height: 100000",
+            ),
             ("(scale: 1000000.0)", "scale: 1000000"),
             ("(width: 268435456)", "width: 268435456"),
             ("(height: 100000000)", "height: 100000000"),
@@ -393,7 +396,14 @@ mod tests {
         let mut r = Registry::new();
         register(&mut r);
         let kind = r.get("image.resize").unwrap();
-        for bad in ["(max_side: 0)", "(width: 0)", "(max_side: 1000000000)", "(scale: 0.0)", "(scale: NaN)", "(scale: -1.0)"] {
+        for bad in [
+            "(max_side: 0)",
+            "(width: 0)",
+            "(max_side: 1000000000)",
+            "(scale: 0.0)",
+            "(scale: NaN)",
+            "(scale: -1.0)",
+        ] {
             let e = kind
                 .parse_params(Some(&relievo_ron::parse(bad).unwrap()))
                 .unwrap_err();
@@ -401,7 +411,9 @@ mod tests {
         }
         let save = r.get("image.save").unwrap();
         let e = save
-            .parse_params(Some(&relievo_ron::parse("(path: \"a.png\", bit_depth: 12)").unwrap()))
+            .parse_params(Some(
+                &relievo_ron::parse("(path: \"a.png\", bit_depth: 12)").unwrap(),
+            ))
             .unwrap_err();
         assert!(e.message.contains("8 or 16"), "{}", e.message);
         let e = save.parse_params(None).unwrap_err();

@@ -369,10 +369,7 @@ impl Node for Save {
         let opts = EncodeOptions::default();
         let mut files = Vec::with_capacity(2 * stack.len());
         for i in 0..stack.len() {
-            files.push((
-                format!("layer_{i}.png"),
-                encode_png(&stack.rgba(i), &opts)?,
-            ));
+            files.push((format!("layer_{i}.png"), encode_png(&stack.rgba(i), &opts)?));
             if i > 0 {
                 let linear = EncodeOptions {
                     transfer: relievo_nodes_image::io::Transfer::Linear,
