@@ -538,6 +538,8 @@ fn write_record(
         graph.source_hash.short(),
         std::process::id()
     ));
+    // What a killed run left there goes first (best effort).
+    let _ = remove_stale_temps(dir);
     write_atomic(&path, &json)
         .map_err(|e| format!("cannot write run record {}: {e}", path.display()))?;
     Ok(path)
