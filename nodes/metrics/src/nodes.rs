@@ -15,6 +15,7 @@ pub fn register(r: &mut Registry) {
 #[serde(default, deny_unknown_fields)]
 pub struct StrokesParams {
     /// Optional JSON report file, relative to the graph file; empty: write none.
+    #[schemars(extend("x-relievo-output" = "file"))]
     pub report: String,
     /// Which pixels make a stroke's region: `Labels` (the label map's visible, disjoint
     /// regions; the thesis's reading) or `Amodal` (each stroke's own opacity above 0.5,
