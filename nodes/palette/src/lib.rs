@@ -94,6 +94,7 @@ pub struct HullParams {
     /// clipped palette leaves the pixels more than `rms` outside, RMS in sRGB [0, 1] units).
     pub size: PaletteSize,
     /// `Auto` mode only: the most colours it may return.
+    #[schemars(range(min = 1, max = 256))]
     pub auto_max: u32,
     /// `Auto` mode only: stop before a collapse puts a palette colour farther than this (sRGB
     /// `[0, 1]` units) from every colour of the painting. Hull simplification keeps every
@@ -117,6 +118,7 @@ pub struct HullParams {
     pub clip: bool,
     /// `palette.hull` node only: also write the swatch as an 8-bit sRGB PNG to this path
     /// (relative to the graph file); empty (the default) writes nothing.
+    #[schemars(extend("x-relievo-output" = "file"))]
     pub swatch_png: String,
 }
 

@@ -78,14 +78,18 @@ pub enum MserPolarity {
 #[serde(default, deny_unknown_fields)]
 pub struct MserNodeParams {
     /// Δ: grey levels over which stability is measured.
+    #[schemars(range(min = 1, max = 255))]
     pub delta: u32,
     /// Smallest region, pixels.
+    #[schemars(range(min = 1))]
     pub min_area: u32,
     /// Largest region, pixels.
     pub max_area: u32,
     /// Largest accepted area variation.
+    #[schemars(range(min = 0))]
     pub max_variation: f64,
     /// OpenCV's min_diversity (accepted in [0, 1]; OpenCV ignores it on grey images).
+    #[schemars(range(min = 0, max = 1))]
     pub min_diversity: f64,
     /// Which regions.
     pub polarity: MserPolarity,
@@ -188,14 +192,18 @@ pub struct MserCoherentParams {
     /// so a line closing off part of a layer splits it.
     pub lines_at_minimum: bool,
     /// `Stable`: Δ in opacity levels of 1/255.
+    #[schemars(range(min = 1, max = 255))]
     pub delta: u32,
     /// `Stable`: smallest region, pixels.
+    #[schemars(range(min = 1))]
     pub min_area: u32,
     /// `Stable`: largest region, pixels.
     pub max_area: u32,
     /// `Stable`: largest accepted γ of Eq. 4.11.
+    #[schemars(range(min = 0))]
     pub max_variation: f64,
     /// `Stable`: regions whose threshold opacity is at most this are background and dropped.
+    #[schemars(range(min = 0, max = 1))]
     pub background: f32,
     /// `Stable`: form of Eq. 4.11's coverage term.
     pub coverage: Coverage,
@@ -379,6 +387,7 @@ pub struct CollectNodeParams {
     pub min_chain: f64,
     /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
     /// kept stroke of its layer (nested MSER regions: the most stable is kept).
+    #[schemars(range(min = 0, max = 1))]
     pub max_overlap: f64,
     /// `AsFound`: strokes smaller than this many pixels are dropped.
     pub min_area: usize,
