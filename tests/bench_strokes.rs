@@ -9,13 +9,13 @@ use std::process::Command;
 const BIN: &str = env!("CARGO_BIN_EXE_relievo");
 
 /// Floors (mIoU, F1@0.5) of `graphs/baseline.ron` on samples 0 and 1 of each set at 256 px,
-/// 3–4 points under what was measured (0.828 / 0.685, 0.533 / 0.279, 0.230 / 0.168,
-/// 0.207 / 0.100).
+/// 3–4 points under what was measured (FORMAT 3, strokes blended in sRGB values: 0.814 / 0.597,
+/// 0.611 / 0.353, 0.226 / 0.190, 0.156 / 0.086).
 const BASELINE_FLOORS: [(&str, f64, f64); 4] = [
-    ("calligraphy_distinct", 0.79, 0.64),
-    ("calligraphy_one_ink", 0.50, 0.24),
-    ("painted_distinct", 0.20, 0.14),
-    ("painted_similar", 0.18, 0.07),
+    ("calligraphy_distinct", 0.78, 0.56),
+    ("calligraphy_one_ink", 0.57, 0.32),
+    ("painted_distinct", 0.19, 0.16),
+    ("painted_similar", 0.12, 0.06),
 ];
 
 #[test]

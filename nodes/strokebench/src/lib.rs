@@ -35,5 +35,5 @@ pub mod sheet;
 
 pub use bench::{BenchConfig, BenchReport, Progress, Quiet, Runner, Summary, run_bench};
 pub use brush::{AlphaPatch, InkBrush, ink_stroke};
-pub use compose::Layered;
+pub use compose::{Blend, Layered};
 pub use sets::{DEFAULT_SEED, SetKind, sample};

@@ -27,7 +27,7 @@ use crate::scenes::{CROPS, PaletteKind, crop, palette, posterise, procedural};
 
 /// Version of the sample format and renderers: part of every sample's fingerprint, so a
 /// change here rebuilds the cached sets.
-pub const FORMAT: u32 = 2;
+pub const FORMAT: u32 = 3;
 
 /// Default seed of the benchmark.
 pub const DEFAULT_SEED: u64 = 2019;
