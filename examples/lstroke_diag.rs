@@ -9,15 +9,16 @@
 //!   `strokes.mser_coherent` (`Valleys`) and `strokes.collect` (`Grow`): `p` (persistence),
 //!   `seed` (seed area, fraction), `lines` (0/1, lines at the minimum for the seeds), `flood`
 //!   (0/1, lines in the watershed), `cross` (0/1, crossing split), `bend` (degrees), `level`,
-//!   `soft`, `min` (min stroke, fraction).
+//!   `soft`, `min` (min stroke, fraction), `bottom` (ground share: 0 = the bottom layer is
+//!   always the ground).
 //!
 //! `cargo run --release --example lstroke_diag -- DIAG [VARIANT ...]`
 use relievo_nodes_image::io::{ChannelMode, DecodeOptions, load};
 use relievo_nodes_metrics::{Regions as Mode, StrokeMetrics, evaluate_with};
 use relievo_nodes_strokes::crossing::CrossingParams;
 use relievo_nodes_strokes::{
-    ExtentParams, GrownParams, RegionEntry, Regions, SeedParams, collect_grown, load_folder,
-    persistence_seeds, with_lines,
+    ExtentParams, GrownParams, RegionEntry, Regions, SeedParams, bottom_is_ground, bottom_visible,
+    collect_grown, load_folder, persistence_seeds, with_lines,
 };
 use relievo_types::{Image, StrokeSet};
 use std::path::{Path, PathBuf};
@@ -90,6 +91,7 @@ struct Variant {
     level: f32,
     soft: f32,
     min: f64,
+    bottom: f64,
 }
 
 impl Variant {
@@ -107,6 +109,7 @@ impl Variant {
             level: 0.5,
             soft: 0.1,
             min: 3e-4,
+            bottom: 0.0,
         };
         for kv in s.split(',').filter(|t| !t.is_empty()) {
             let (k, val) = kv.split_once('=').expect("key=value");
@@ -124,6 +127,7 @@ impl Variant {
                 "level" => v.level = f as f32,
                 "soft" => v.soft = f as f32,
                 "min" => v.min = f,
+                "bottom" => v.bottom = f,
                 _ => panic!("unknown key {k}"),
             }
         }
@@ -144,8 +148,16 @@ fn run_variant(s: &Sample, v: &Variant) -> StrokeSet {
         persistence: v.p,
         seed_area: ((v.seed * n as f64).round() as usize).max(1),
     };
-    for layer in 1..s.palette.len() {
-        let flood = with_lines(&s.alphas[layer], v.lines.then_some(&s.lines[..]));
+    let m = s.palette.len() - 1;
+    let stacked: Vec<f32> = (0..n)
+        .flat_map(|q| (1..=m).map(move |l| (l, q)))
+        .map(|(l, q)| s.alphas[l][q])
+        .collect();
+    let bottom = bottom_visible(&stacked, m);
+    let first = usize::from(bottom_is_ground(&bottom, v.level, v.bottom));
+    let layer_alpha = |l: usize| if l == 0 { &bottom } else { &s.alphas[l] };
+    for layer in first..s.palette.len() {
+        let flood = with_lines(layer_alpha(layer), v.lines.then_some(&s.lines[..]));
         for pixels in persistence_seeds(&flood, w, h, &sp) {
             regions.regions.push(RegionEntry {
                 pixels,
@@ -173,7 +185,7 @@ fn run_variant(s: &Sample, v: &Variant) -> StrokeSet {
     collect_grown(
         &regions,
         &s.palette,
-        |l, q| s.alphas[l][q],
+        |l, q| layer_alpha(l)[q],
         v.flood.then_some(&s.lines[..]),
         &s.painting,
         &p,

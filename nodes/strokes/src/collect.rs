@@ -168,7 +168,9 @@ pub struct GrownParams {
 /// `i ≥ 1`, its seeds are grown over the layer's extent (`α_i > τ`) by the watershed of
 /// [`grow_to_extent`] (flooded in the order of `α_i` with the coherent `lines` at the layer's
 /// minimum, Eq. 4.10, when given), extent components without a seed become strokes of their
-/// own, and each stroke takes its soft rim. The background layer (0) is never a stroke.
+/// own, and each stroke takes its soft rim. The bottom layer (0) is the ground and never a
+/// stroke, unless `regions` hold seeds of it (then `alpha(0, q)` must be what shows of it,
+/// [`crate::extent::bottom_visible`]).
 ///
 /// A stroke's soft alpha is its layer's opacity on its pixels and rim; its hard mask (label) is
 /// its pixels above τ, upper layers over lower ones. Strokes are ordered by layer, then by
@@ -194,7 +196,12 @@ pub fn collect_grown(
     }
     let mut strokes = Vec::new();
     let mut labels = vec![0u32; n];
-    for (layer, idx) in by_layer.iter().enumerate().skip(1) {
+    for (layer, idx) in by_layer.iter().enumerate() {
+        // The bottom layer has strokes only where its regions say so (it was painted over,
+        // [`crate::extent::bottom_is_ground`]); otherwise it is the ground.
+        if layer == 0 && idx.is_empty() {
+            continue;
+        }
         let a: Vec<f32> = (0..n).map(|q| alpha(layer, q)).collect();
         let flood = with_lines(&a, lines);
         let seeds: Vec<Vec<u32>> = idx

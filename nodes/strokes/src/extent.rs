@@ -108,6 +108,31 @@ pub fn with_lines(alpha: &[f32], lines: Option<&[bool]>) -> Vec<f32> {
         .collect()
 }
 
+/// What shows of the bottom layer (0) at each pixel: `∏_{j≥1} (1 − α_j)` over the layers above
+/// it (Eq. 4.2's weight of the bottom colour). `alphas` holds the `m` upper layers' opacities
+/// per pixel, pixel-major (`LayerStack::alphas`).
+#[must_use]
+pub fn bottom_visible(alphas: &[f32], m: usize) -> Vec<f32> {
+    if m == 0 {
+        return vec![1.0; alphas.len()];
+    }
+    alphas
+        .chunks_exact(m)
+        .map(|a| a.iter().map(|&v| 1.0 - v.clamp(0.0, 1.0)).product())
+        .collect()
+}
+
+/// Whether the bottom layer is the ground (paper or canvas, never a stroke): it shows above
+/// `level` on at least `share` of the pixels. Paper shows around the strokes written on it; a
+/// bottom layer that shows on less was painted over, and what shows of it are brush strokes
+/// (a Hertzmann-style painting's first layer covers the canvas: its colour becomes the
+/// bottom layer). `share` 0: always the ground (the thesis).
+#[must_use]
+pub fn bottom_is_ground(visible: &[f32], level: f32, share: f64) -> bool {
+    let shown = visible.iter().filter(|&&v| v > level).count();
+    shown as f64 >= share * visible.len() as f64
+}
+
 /// The seeds of one layer (module documentation, step 1): sorted pixel lists, disjoint, in a
 /// deterministic order. `alpha` is `α'` (see [`with_lines`]), row-major `w × h`.
 #[must_use]

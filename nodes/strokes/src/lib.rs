@@ -17,7 +17,10 @@ pub mod overlay;
 pub mod regions;
 
 pub use collect::{CollectError, CollectParams, GrownParams, collect, collect_grown};
-pub use extent::{ExtentParams, LayerStroke, SeedParams, grow_to_extent, persistence_seeds, with_lines};
+pub use extent::{
+    ExtentParams, LayerStroke, SeedParams, bottom_is_ground, bottom_visible, grow_to_extent,
+    persistence_seeds, with_lines,
+};
 pub use folder::{
     LABELS_FILE, MANIFEST_FILE, MAX_STROKE_ID, OVERLAY_FILE, PAINTING_FILE, StrokesIoError,
     encode_folder, folder_files, load_folder, save_folder, save_folder_fs, stroke_file_name,

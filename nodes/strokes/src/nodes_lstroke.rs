@@ -4,7 +4,9 @@
 
 use crate::collect::{CollectParams, GrownParams, collect, collect_grown};
 use crate::crossing::CrossingParams;
-use crate::extent::{ExtentParams, SeedParams, persistence_seeds, with_lines};
+use crate::extent::{
+    ExtentParams, SeedParams, bottom_is_ground, bottom_visible, persistence_seeds, with_lines,
+};
 use crate::mser::{MserParams, Polarity, Region, mser};
 use crate::mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
 use crate::overlay::overlay_color;
@@ -191,6 +193,13 @@ pub struct MserCoherentParams {
     /// `Valleys`: set the coherent-line pixels to the layer's smallest opacity first (Eq. 4.10),
     /// so a line closing off part of a layer splits it.
     pub lines_at_minimum: bool,
+    /// `Valleys`: the bottom layer is the ground (paper or canvas, never a stroke) when what
+    /// shows of it (`∏ (1 − α_j)` of the layers above) exceeds `extent` on at least this share
+    /// of the painting; otherwise it was painted over and its visible parts are seeded like any
+    /// layer's. 0: always the ground (the thesis). Measured on the painted stroke benchmark,
+    /// where the first, canvas-covering layer's colour becomes the bottom layer (README).
+    #[schemars(range(min = 0, max = 1))]
+    pub ground_share: f64,
     /// `Stable`: Δ in opacity levels of 1/255.
     #[schemars(range(min = 1, max = 255))]
     pub delta: u32,
@@ -218,6 +227,7 @@ impl Default for MserCoherentParams {
             seed_area: 2e-4,
             extent: 0.5,
             lines_at_minimum: false,
+            ground_share: 0.5,
             delta: p.delta,
             min_area: p.min_area,
             max_area: p.max_area,
@@ -232,7 +242,7 @@ impl Default for MserCoherentParams {
 pub struct MserCoherent;
 impl Node for MserCoherent {
     const KIND: &'static str = "strokes.mser_coherent";
-    const VERSION: u32 = 2;
+    const VERSION: u32 = 3;
     const DOC: &'static str = "Extremal regions of every non-background layer's opacity, the \
         coherent-line pixels set to the layer's smallest opacity (Eq. 4.10). `select: Valleys` \
         (default): the component tree is cut wherever two parts of a layer rise `persistence` \
@@ -284,6 +294,7 @@ impl Node for MserCoherent {
             check_unit("persistence", f64::from(params.persistence))?;
             check_unit("seed_area", params.seed_area)?;
             check_unit("extent", f64::from(params.extent))?;
+            check_unit("ground_share", params.ground_share)?;
         }
         let seed = SeedParams {
             extent: params.extent,
@@ -295,8 +306,17 @@ impl Node for MserCoherent {
             height: h as u32,
             regions: Vec::new(),
         };
-        for layer in 1..stack.len() {
-            let opacity = stack.alpha(layer);
+        let bottom = bottom_visible(&stack.alphas, stack.len() - 1);
+        let painted_over = params.select == Select::Valleys
+            && stack.len() > 1
+            && !bottom_is_ground(&bottom, params.extent, params.ground_share);
+        let first = if painted_over { 0 } else { 1 };
+        for layer in first..stack.len() {
+            let opacity = if layer == 0 {
+                bottom.clone()
+            } else {
+                stack.alpha(layer)
+            };
             let found = match params.select {
                 Select::Stable => mser_coherent(&opacity, &mask, w, h, &p)
                     .map_err(|e| NodeError::msg(format!("layer {layer}: {e}")))?,
@@ -416,7 +436,7 @@ impl Default for CollectNodeParams {
 pub struct Collect;
 impl Node for Collect {
     const KIND: &'static str = "strokes.collect";
-    const VERSION: u32 = 2;
+    const VERSION: u32 = 3;
     const DOC: &'static str = "Turns the regions of every layer into the stroke set: per stroke an \
         id, its layer, the layer's palette colour, bounding box, soft alpha (the layer's opacity \
         on the stroke) and hard mask (the label map; upper layers over lower ones). `mode: Grow` \
@@ -451,9 +471,15 @@ impl Node for Collect {
             )));
         }
         let m = stack.len() - 1;
+        // What shows of the bottom layer: its opacity when strokes.mser_coherent seeded it.
+        let bottom = if regions.regions.iter().any(|r| r.layer == 0) {
+            bottom_visible(&stack.alphas, m)
+        } else {
+            Vec::new()
+        };
         let alpha = |layer: usize, q: usize| {
             if layer == 0 {
-                1.0
+                bottom.get(q).copied().unwrap_or(1.0)
             } else {
                 stack.alphas[q * m + layer - 1]
             }
