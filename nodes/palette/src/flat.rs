@@ -144,7 +144,9 @@ mod tests {
         };
         let (_, axes) = principal_axes(&colors);
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        assert!((dot(axes[0], [s, s, 0.0]).abs() - 1.0).abs() < 1e-9, "{axes:?}");
+        // The z ripple (i % 2) correlates a little with t over 20 colours, so the exact axis
+        // leans by ~1e-3 out of the plane: cos of the angle within 1e-5 of 1.
+        assert!((dot(axes[0], [s, s, 0.0]).abs() - 1.0).abs() < 1e-5, "{axes:?}");
         let c = flat_candidates(&colors);
         assert_eq!(c[0].vertices().len(), 1);
         assert_eq!(c[1].vertices().len(), 2);

@@ -153,7 +153,7 @@ mod tests {
         assert_eq!(p.get::<HullParams>().size, crate::PaletteSize::Fixed(4));
         assert!(parse("(sise: Fixed(4))").is_err());
         let defaults = kind.default_params();
-        let explicit = parse("(size: Fixed(6))").unwrap();
+        let explicit = parse("(size: Auto(0.01))").unwrap();
         assert_eq!(defaults.canonical(), explicit.canonical());
     }
 

@@ -171,8 +171,11 @@ fn palette_is_as_tight_as_tan_2016() {
 #[test]
 fn auto_size_stops_before_the_threshold_is_exceeded() {
     let threshold = 2.0 / 255.0;
+    // The RMS rule alone (`auto_reach` off): with it on, Auto may also stop earlier, before a
+    // palette colour leaves the painting's colours.
     let auto = HullParams {
         size: PaletteSize::Auto(threshold),
+        auto_reach: 0.0,
         ..HullParams::default()
     };
     for name in PAINTINGS_256 {
