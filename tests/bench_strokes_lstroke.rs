@@ -11,13 +11,13 @@ use std::process::Command;
 const BIN: &str = env!("CARGO_BIN_EXE_relievo");
 
 /// Floors (mIoU, F1@0.5) of `graphs/lstroke.ron` on samples 0 and 1 of each set at 256 px,
-/// about 4 points under what was measured (0.918 / 0.906, 0.722 / 0.781, 0.228 / 0.124;
+/// about 4 points under what was measured (0.918 / 0.906, 0.722 / 0.781, 0.283 / 0.154;
 /// the similar-palette set, 0.009 / 0.004, has no floor worth the name: LStroke's convex-hull
 /// palette cannot tell a narrow ramp's colours apart, see the README).
 const LSTROKE_FLOORS: [(&str, f64, f64); 3] = [
     ("calligraphy_distinct", 0.88, 0.86),
     ("calligraphy_one_ink", 0.68, 0.74),
-    ("painted_distinct", 0.19, 0.09),
+    ("painted_distinct", 0.24, 0.11),
 ];
 
 #[test]
