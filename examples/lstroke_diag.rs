@@ -285,7 +285,11 @@ fn main() {
             .collect();
         println!("{label:<40} {}", mean(&ms));
     };
-    println!("{} samples, {} layers in the first", samples.len(), samples.first().map_or(0, |s| s.palette.len()));
+    println!(
+        "{} samples, {} layers in the first",
+        samples.len(),
+        samples.first().map_or(0, |s| s.palette.len())
+    );
     score("probe", &probe);
     for v in &variants {
         let var = Variant::parse(v);

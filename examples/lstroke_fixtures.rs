@@ -9,7 +9,10 @@ use std::path::PathBuf;
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let out = PathBuf::from(args.next().expect("usage: lstroke_fixtures OUT_DIR [SIDE ...]"));
+    let out = PathBuf::from(
+        args.next()
+            .expect("usage: lstroke_fixtures OUT_DIR [SIDE ...]"),
+    );
     let mut sides: Vec<usize> = args.map(|s| s.parse().expect("SIDE")).collect();
     if sides.is_empty() {
         sides = vec![256, 512];

@@ -16,7 +16,12 @@ use std::ops::ControlFlow;
 
 /// Pixel-weighted mean and principal axes (unit, by decreasing variance) of a colour set.
 fn principal_axes(colors: &ColorSet) -> (V3, [V3; 3]) {
-    let total: f64 = colors.counts.iter().map(|&n| f64::from(n)).sum::<f64>().max(1.0);
+    let total: f64 = colors
+        .counts
+        .iter()
+        .map(|&n| f64::from(n))
+        .sum::<f64>()
+        .max(1.0);
     let mut mean = [0.0; 3];
     for (p, &n) in colors.colors.iter().zip(&colors.counts) {
         mean = add(mean, scale(*p, f64::from(n) / total));
@@ -87,15 +92,19 @@ pub fn flat_candidates(colors: &ColorSet) -> Vec<Hull> {
         out.push(h);
     }
     // Segment: the extremes of the projections on the first axis.
-    let t: Vec<f64> = colors.colors.iter().map(|p| dot(sub(*p, mean), axes[0])).collect();
-    let (lo, hi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-        (a.min(x), b.max(x))
-    });
+    let t: Vec<f64> = colors
+        .colors
+        .iter()
+        .map(|p| dot(sub(*p, mean), axes[0]))
+        .collect();
+    let (lo, hi) = t
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
     if hi > lo
-        && let Ok(h) = Hull::from_points(&[
-            add(mean, scale(axes[0], lo)),
-            add(mean, scale(axes[0], hi)),
-        ])
+        && let Ok(h) =
+            Hull::from_points(&[add(mean, scale(axes[0], lo)), add(mean, scale(axes[0], hi))])
         && h.dimension() == 1
     {
         out.push(h);
@@ -108,7 +117,10 @@ pub fn flat_candidates(colors: &ColorSet) -> Vec<Hull> {
             let d = sub(*p, mean);
             add(
                 mean,
-                add(scale(axes[0], dot(d, axes[0])), scale(axes[1], dot(d, axes[1]))),
+                add(
+                    scale(axes[0], dot(d, axes[0])),
+                    scale(axes[1], dot(d, axes[1])),
+                ),
             )
         })
         .collect();
@@ -146,14 +158,20 @@ mod tests {
         let s = std::f64::consts::FRAC_1_SQRT_2;
         // The z ripple (i % 2) correlates a little with t over 20 colours, so the exact axis
         // leans by ~1e-3 out of the plane: cos of the angle within 1e-5 of 1.
-        assert!((dot(axes[0], [s, s, 0.0]).abs() - 1.0).abs() < 1e-5, "{axes:?}");
+        assert!(
+            (dot(axes[0], [s, s, 0.0]).abs() - 1.0).abs() < 1e-5,
+            "{axes:?}"
+        );
         let c = flat_candidates(&colors);
         assert_eq!(c[0].vertices().len(), 1);
         assert_eq!(c[1].vertices().len(), 2);
         // The segment runs from the darkest to the lightest colour (projected).
         let mut ends: Vec<f64> = c[1].vertices().iter().map(|v| v[0]).collect();
         ends.sort_by(f64::total_cmp);
-        assert!((ends[0] - 0.1).abs() < 1e-3 && (ends[1] - 0.9).abs() < 1e-3, "{ends:?}");
+        assert!(
+            (ends[0] - 0.1).abs() < 1e-3 && (ends[1] - 0.9).abs() < 1e-3,
+            "{ends:?}"
+        );
     }
 
     #[test]

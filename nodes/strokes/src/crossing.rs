@@ -517,7 +517,14 @@ pub fn split_crossings(pixels: &[u32], width: usize, p: &CrossingParams) -> Vec<
 mod tests {
     use super::*;
 
-    fn bar(side: usize, horizontal: bool, at: usize, half: usize, from: usize, to: usize) -> Vec<u32> {
+    fn bar(
+        side: usize,
+        horizontal: bool,
+        at: usize,
+        half: usize,
+        from: usize,
+        to: usize,
+    ) -> Vec<u32> {
         let mut v = Vec::new();
         for a in from..to {
             for b in at - half..=at + half {
@@ -548,7 +555,12 @@ mod tests {
         let vbar = bar(side, false, 64, 5, 8, 120);
         let region = union(&hbar, &vbar);
         let s = split_crossings(&region, side, &CrossingParams::default());
-        assert_eq!(s.len(), 2, "{:?}", s.iter().map(Vec::len).collect::<Vec<_>>());
+        assert_eq!(
+            s.len(),
+            2,
+            "{:?}",
+            s.iter().map(Vec::len).collect::<Vec<_>>()
+        );
         let best = |t: &[u32]| s.iter().map(|r| iou(r, t)).fold(0.0, f64::max);
         assert!(best(&hbar) > 0.9, "{}", best(&hbar));
         assert!(best(&vbar) > 0.9, "{}", best(&vbar));
@@ -571,7 +583,10 @@ mod tests {
     fn a_bar_and_a_blob_stay_whole() {
         let side = 96;
         let hbar = bar(side, true, 40, 6, 10, 86);
-        assert_eq!(split_crossings(&hbar, side, &CrossingParams::default()).len(), 1);
+        assert_eq!(
+            split_crossings(&hbar, side, &CrossingParams::default()).len(),
+            1
+        );
         let mut disc = Vec::new();
         for y in 0..side {
             for x in 0..side {
@@ -581,7 +596,10 @@ mod tests {
                 }
             }
         }
-        assert_eq!(split_crossings(&disc, side, &CrossingParams::default()).len(), 1);
+        assert_eq!(
+            split_crossings(&disc, side, &CrossingParams::default()).len(),
+            1
+        );
     }
 
     #[test]

@@ -340,7 +340,11 @@ pub fn grow_to_extent(
             if d as usize >= p.rim {
                 continue;
             }
-            let l = if label[q] != NONE { label[q] } else { rim_label[q] };
+            let l = if label[q] != NONE {
+                label[q]
+            } else {
+                rim_label[q]
+            };
             for nb in neighbours4(q, w, h) {
                 if dist[nb] == u32::MAX && alpha[nb] > p.soft && !in_extent(nb) {
                     dist[nb] = d + 1;

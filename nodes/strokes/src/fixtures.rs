@@ -109,7 +109,8 @@ impl FixtureStroke {
             return 0.0;
         }
         let a = self.alpha.0 + (self.alpha.1 - self.alpha.0) * t;
-        let streak = 1.0 - 0.06 * (0.5 + 0.5 * value_noise(across * 256.0 / 2.5, t * 4.0, 1.0, index));
+        let streak =
+            1.0 - 0.06 * (0.5 + 0.5 * value_noise(across * 256.0 / 2.5, t * 4.0, 1.0, index));
         let _ = side;
         (a * streak * edge).clamp(0.0, 1.0)
     }
@@ -128,7 +129,9 @@ impl Fixture {
             for x in 0..side {
                 let (u, v) = ((x as f32 + 0.5) / s, (y as f32 + 0.5) / s);
                 let m = 3.0 * value_noise(u, v, 0.08, 7) + 1.0 * value_noise(u, v, 0.01, 11);
-                rgb[y * side + x] = self.paper.map(|c| ((f32::from(c) + m) / 255.0).clamp(0.0, 1.0));
+                rgb[y * side + x] = self
+                    .paper
+                    .map(|c| ((f32::from(c) + m) / 255.0).clamp(0.0, 1.0));
             }
         }
         let mut labels = vec![0u32; n];

@@ -361,7 +361,9 @@ fn check_unit(name: &str, v: f64) -> Result<(), NodeError> {
     if v.is_finite() && (0.0..=1.0).contains(&v) {
         Ok(())
     } else {
-        Err(NodeError::msg(format!("`{name}` must be in [0, 1], not {v}")))
+        Err(NodeError::msg(format!(
+            "`{name}` must be in [0, 1], not {v}"
+        )))
     }
 }
 
@@ -535,7 +537,14 @@ impl Node for Collect {
                         ..CrossingParams::default()
                     }),
                 };
-                collect_grown(regions, &stack.palette, alpha, mask.as_deref(), painting, &p)
+                collect_grown(
+                    regions,
+                    &stack.palette,
+                    alpha,
+                    mask.as_deref(),
+                    painting,
+                    &p,
+                )
             }
         }
         .map_err(|e| NodeError::msg(e.to_string()))?;
