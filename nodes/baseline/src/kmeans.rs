@@ -139,8 +139,8 @@ pub fn kmeans(points: &[([f32; 3], f64)], k: usize, iterations: usize) -> Vec<[f
         let mut acc = vec![[0.0f64; 4]; centres.len()];
         for p in points {
             let a = &mut acc[nearest(&centres, p.0)];
-            for c in 0..3 {
-                a[c] += f64::from(p.0[c]) * p.1;
+            for (s, &v) in a.iter_mut().zip(&p.0) {
+                *s += f64::from(v) * p.1;
             }
             a[3] += p.1;
         }

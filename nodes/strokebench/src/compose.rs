@@ -244,7 +244,7 @@ mod tests {
     fn the_blends_mix_encoded_values_or_light() {
         let white = Image::from_vec(1, 1, 3, vec![1.0; 3]).unwrap();
         let black = crop_stroke(1, 1, [0, 0, 0], [0, 0], 1, &[0.5]).unwrap();
-        let a = f32::from(quantise(0.5));
+        let a = quantise(0.5);
         let srgb = composite_with(&white, std::slice::from_ref(&black), Blend::Srgb);
         let linear = composite_with(&white, std::slice::from_ref(&black), Blend::Linear);
         assert!((oetf(srgb.as_slice()[0]) - (1.0 - a)).abs() < 1e-5);

@@ -79,8 +79,8 @@ pub fn background(w: usize, h: usize, ground: Ground, seed: u64) -> Image {
                     3.0 * m + 4.0 * 0.5 * (wx * wy + 0.3 * (wx + wy)) + 1.5 * g
                 }
             };
-            for c in 0..3 {
-                let code = (base[c] + d).clamp(0.0, 255.0);
+            for &b in &base[..3] {
+                let code = (b + d).clamp(0.0, 255.0);
                 data.push(srgb::eotf(code / 255.0));
             }
         }

@@ -164,6 +164,9 @@ pub struct Reference {
     pub source: String,
 }
 
+/// A scene shape: colour, centre, radii, rotation, whether it is a band.
+type Shape = ([f32; 3], [f32; 2], [f32; 2], f32, bool);
+
 /// A procedural scene (sRGB values in `[0, 1]`, [`PLAN`]²): a tilted gradient, 3–7 soft
 /// blobs and bands of random colours, and low-frequency colour noise.
 #[must_use]
@@ -173,7 +176,7 @@ pub fn procedural(rng: &mut Rng) -> Vec<[f32; 3]> {
     let (c0, c1) = (col(), col());
     let ang = rng.uniform(0.0, std::f32::consts::TAU);
     let (ga, gb) = (ang.cos(), ang.sin());
-    let shapes: Vec<([f32; 3], [f32; 2], [f32; 2], f32, bool)> = (0..rng.range(3, 7))
+    let shapes: Vec<Shape> = (0..rng.range(3, 7))
         .map(|_| {
             (
                 [rng.f32(), rng.f32(), rng.f32()],

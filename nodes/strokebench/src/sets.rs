@@ -141,7 +141,7 @@ pub fn sample(set: SetKind, index: usize, size: usize, seed: u64) -> (Layered, S
         }
         SetKind::PaintedDistinct | SetKind::PaintedSimilar => {
             let mut rng = Rng::derived(&[seed, 0x5ce, index as u64]);
-            let (src, name) = if index % 2 == 0 {
+            let (src, name) = if index.is_multiple_of(2) {
                 (procedural(&mut rng), "procedural".to_string())
             } else {
                 let mut order: Vec<usize> = (0..CROPS.len()).collect();

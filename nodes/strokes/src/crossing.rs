@@ -126,10 +126,13 @@ fn thin(mask: &[bool], w: usize, h: usize) -> Vec<bool> {
                         continue;
                     }
                     let (p2, p4, p6, p8) = (p[0], p[2], p[4], p[6]);
+                    // Zhang–Suen's conditions: P2·P4·P6 = 0 and P4·P6·P8 = 0 (first pass),
+                    // P2·P4·P8 = 0 and P2·P6·P8 = 0 (second pass); P4 = 0 or P6 = 0 or
+                    // P2 = P8 = 0 is the same, written out.
                     let ok = if pass == 0 {
-                        !(p2 && p4 && p6) && !(p4 && p6 && p8)
+                        !(p4 && p6) || (!p2 && !p8)
                     } else {
-                        !(p2 && p4 && p8) && !(p2 && p6 && p8)
+                        !(p2 && p8) || (!p4 && !p6)
                     };
                     if ok {
                         del.push(i);
