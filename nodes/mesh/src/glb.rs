@@ -4,11 +4,12 @@
 //!   agree with glTF (`+y` up, `+z` towards the viewer, right-handed), so there is no rotation.
 //! - **Structure**: one scene; one node and one mesh per [`crate::MeshGroup`] (named
 //!   `background`, `stroke_<id>`), each with one indexed triangle primitive with `POSITION`
-//!   (with the `min`/`max` glTF requires), `NORMAL` (area-weighted vertex normals) and
-//!   `TEXCOORD_0` (glTF's `v` runs down, like the mesh's: no flip), `u32` indices.
-//! - **Material**: one, unlit-looking PBR (metallic 0, roughness 1), `baseColorTexture` = the
-//!   atlas embedded as PNG in the binary buffer, `alphaMode: BLEND` (the strokes' soft opacity),
-//!   double-sided.
+//!   (with the `min`/`max` glTF requires), `NORMAL` (the mesh's creased vertex normals) and
+//!   `TEXCOORD_0` (glTF's `v` runs down, like the mesh's: no flip), `u32` indices. Groups
+//!   without triangles are left out.
+//! - **Material**: one, matte PBR (metallic 0, roughness 1), `baseColorTexture` = the atlas
+//!   (the painting's colours, see [`crate::mesh`]) embedded as PNG in the binary buffer,
+//!   opaque, double-sided.
 //! - **Layout** (glTF 2.0 §4.4): 12-byte header (`glTF`, version 2, total length), a JSON
 //!   chunk padded with spaces to 4 bytes, a BIN chunk padded with zeros to 4 bytes. Each
 //!   buffer view starts at a multiple of 4 (all attribute and index data are 4-byte types).
@@ -54,35 +55,6 @@ fn f32_bytes(v: impl IntoIterator<Item = f32>) -> Vec<u8> {
     v.into_iter().flat_map(f32::to_le_bytes).collect()
 }
 
-fn vertex_normals(pos: &[[f32; 3]], tris: &[[u32; 3]]) -> Vec<[f32; 3]> {
-    let mut n = vec![[0.0f32; 3]; pos.len()];
-    for t in tris {
-        let [a, b, c] = t.map(|i| pos[i as usize]);
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let f = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
-        for &i in t {
-            for k in 0..3 {
-                n[i as usize][k] += f[k];
-            }
-        }
-    }
-    n.into_iter()
-        .map(|v| {
-            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if l > 0.0 {
-                v.map(|x| x / l)
-            } else {
-                [0.0, 0.0, 1.0]
-            }
-        })
-        .collect()
-}
-
 /// Encodes `mesh` as a GLB file (see the module docs).
 ///
 /// # Errors
@@ -96,7 +68,8 @@ pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
     };
     let (mut accessors, mut meshes, mut nodes) = (Vec::new(), Vec::new(), Vec::new());
     for g in &mesh.groups {
-        let (pos, uvs, tris) = mesh.group_parts(g);
+        let parts = mesh.group_parts(g);
+        let (pos, uvs, tris) = (parts.positions, parts.uvs, parts.triangles);
         if pos.is_empty() || tris.is_empty() {
             continue;
         }
@@ -108,10 +81,9 @@ pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
                 hi[k] = hi[k].max(p[k]);
             }
         }
-        let normals = vertex_normals(&m, &tris);
         let vp = bin.view(&f32_bytes(m.iter().flatten().copied()), Some(ARRAY_BUFFER));
         let vn = bin.view(
-            &f32_bytes(normals.iter().flatten().copied()),
+            &f32_bytes(parts.normals.iter().flatten().copied()),
             Some(ARRAY_BUFFER),
         );
         let vt = bin.view(
@@ -160,7 +132,6 @@ pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
             "name": "strokes",
             "pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
                 "metallicFactor": 0.0, "roughnessFactor": 1.0},
-            "alphaMode": "BLEND",
             "doubleSided": true,
         }],
         "textures": [{"sampler": 0, "source": 0}],
@@ -190,8 +161,7 @@ pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::tests::discs;
-    use crate::{BuildOptions, build_mesh};
+    use crate::mesh::tests::{build, discs};
 
     fn u32_at(b: &[u8], i: usize) -> u32 {
         u32::from_le_bytes(b[i..i + 4].try_into().unwrap())
@@ -200,7 +170,7 @@ mod tests {
     #[test]
     fn glb_structure_is_valid() {
         let (relief, set) = discs(24);
-        let mesh = build_mesh(&relief, &set, &BuildOptions::default()).unwrap();
+        let mesh = build(&relief, &set, 1);
         let glb = write_glb(&mesh).unwrap();
         assert_eq!(u32_at(&glb, 0), MAGIC);
         assert_eq!(u32_at(&glb, 4), 2);

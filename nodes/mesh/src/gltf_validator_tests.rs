@@ -7,8 +7,7 @@
 //! `node` is `$RELIEVO_NODE` or `node` on `PATH`.
 
 use crate::glb::write_glb;
-use crate::mesh::tests::discs;
-use crate::{BuildOptions, build_mesh};
+use crate::mesh::tests::{build, discs};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -54,7 +53,7 @@ fn exported_glb_passes_the_khronos_validator() {
     };
     let (relief, set) = discs(40);
     for step in [1, 3] {
-        let mesh = build_mesh(&relief, &set, &BuildOptions { step }).unwrap();
+        let mesh = build(&relief, &set, step);
         let glb = write_glb(&mesh).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("relief.glb");

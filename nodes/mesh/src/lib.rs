@@ -1,11 +1,17 @@
-//! Relief → meshes, exports and a preview (thesis ch. 6.2, "texture-mapped high relief").
+//! Relief → textured meshes, exports, renders and previews (thesis ch. 6.2, "texture-mapped
+//! high relief").
 //!
-//! - [`build_mesh`] turns a [`relievo_types::Relief`] and its [`relievo_types::StrokeSet`] into
-//!   a [`Mesh`]: one triangle mesh per stroke on the pixel-corner grid of its mask, the
-//!   background plate, and a texture atlas of the strokes' own colour and opacity.
+//! - [`surface::build_surface`] triangulates a [`relievo_types::Relief`] as one continuous
+//!   height field cut into per-stroke pieces along smooth outlines
+//!   ([`outline::GuidedOutline`]: the strokes' masks upsampled to the painting and guided by
+//!   it), every piece coming down to what lies beneath it.
+//! - [`build_mesh`] turns that into a [`Mesh`]: the plate and one group per stroke, creased
+//!   normals, and a texture atlas that holds the painting (at full resolution) wherever each
+//!   piece is seen from the front.
 //! - [`obj::write_obj`], [`glb::write_glb`] export it (OBJ + MTL + PNG; glTF 2.0 binary).
-//! - [`stl::write_stl`] exports the union height field as a watertight solid for printing.
-//! - [`preview::render_preview`] shades the relief from the front and from both sides.
+//! - [`stl::write_stl`] closes the same surface into a watertight solid for printing.
+//! - [`render::render`] is relievo's own rasteriser for such meshes (unlit or lit, any turn and
+//!   tilt); [`preview::render_preview`] and [`preview::render_turntable`] use it.
 //!
 //! The graph nodes (`mesh.build`, `mesh.save_obj`, `mesh.save_glb`, `mesh.save_stl`,
 //! `render.preview`) are in [`nodes`].
@@ -14,8 +20,11 @@ pub mod glb;
 pub mod mesh;
 pub mod nodes;
 pub mod obj;
+pub mod outline;
 pub mod preview;
+pub mod render;
 pub mod stl;
+pub mod surface;
 
 #[cfg(test)]
 mod gltf_validator_tests;

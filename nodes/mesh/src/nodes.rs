@@ -3,7 +3,9 @@
 
 use crate::glb::write_glb;
 use crate::obj::write_obj;
-use crate::preview::{PreviewOptions, render_preview};
+use crate::preview::{
+    PreviewOptions, TurntableOptions, encode_apng, render_preview, render_turntable,
+};
 use crate::stl::write_stl;
 use crate::{BuildOptions, Mesh, build_mesh};
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
@@ -26,14 +28,34 @@ pub fn register(r: &mut Registry) {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct BuildParams {
-    /// Decimation: blocks of `step × step` pixels wholly inside a stroke become one quad
-    /// (1 = one cell per pixel).
+    /// Decimation: blocks of `step × step` cells wholly inside one stroke (or the plate) become
+    /// one quad (1 = one cell per pixel). The outlines are never decimated.
     pub step: u32,
+    /// Texels of the texture atlas per pixel of the full-resolution painting (0.25–8). At 1 the
+    /// front view reproduces the painting pixel for pixel.
+    pub texel_density: f32,
+    /// Window radius, in stroke (working) pixels, of the guided filter that upsamples the
+    /// strokes' masks to the painting and places their outlines between pixel centres (0–64;
+    /// larger: smoother outlines, less tied to the painting's edges).
+    pub outline_radius: f32,
+    /// Regulariser of that guided filter, on sRGB values squared (> 0; smaller: outlines keep
+    /// closer to the painting's colour edges).
+    pub outline_eps: f32,
+    /// Triangles meeting at a vertex share a smooth normal when they turn by less than this,
+    /// degrees (0–180); sharper folds, such as the top of a stroke's skirt, stay creased.
+    pub crease_deg: f32,
 }
 
 impl Default for BuildParams {
     fn default() -> Self {
-        BuildParams { step: 1 }
+        let o = BuildOptions::default();
+        BuildParams {
+            step: o.step,
+            texel_density: o.texel_density,
+            outline_radius: o.outline_radius,
+            outline_eps: o.outline_eps,
+            crease_deg: o.crease_deg,
+        }
     }
 }
 
@@ -41,20 +63,35 @@ impl Default for BuildParams {
 pub struct Build;
 impl Node for Build {
     const KIND: &'static str = "mesh.build";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Builds the texture-mapped high-relief mesh (thesis 6.2): one \
-        triangle mesh per stroke on the pixel-corner grid of its mask, the background plate at \
-        z = 0, and a texture atlas of the strokes' own colour and soft opacity. Millimetres, y up.";
+        continuous surface over the painting, cut into one piece per stroke and the background \
+        plate along smooth outlines (the strokes' masks upsampled to the painting and guided by \
+        it), each stroke coming down to what lies beneath it; creased vertex normals; a texture \
+        atlas with one tile per piece holding the painting where that piece is seen from the \
+        front, at the full-resolution painting's size. Millimetres, y up.";
     type Params = BuildParams;
     fn ports(p: &mut Ports) {
         p.input::<Relief>("relief", "heights (mm) and the owning stroke per pixel")
             .input::<StrokeSet>("strokes", "the strokes the relief was made from")
+            .optional_input::<Image>(
+                "painting",
+                "the painting at full resolution to texture from (default: the strokes' own)",
+            )
             .output::<Mesh>("mesh", "per-stroke textured meshes");
     }
     fn run(params: &BuildParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let relief = io.input::<Relief>("relief")?;
         let strokes = io.input::<StrokeSet>("strokes")?;
-        let mesh = build_mesh(relief, strokes, &BuildOptions { step: params.step })?;
+        let painting = io.optional_input::<Image>("painting")?;
+        let opts = BuildOptions {
+            step: params.step,
+            texel_density: params.texel_density,
+            outline_radius: params.outline_radius,
+            outline_eps: params.outline_eps,
+            crease_deg: params.crease_deg,
+        };
+        let mesh = build_mesh(relief, strokes, painting, &opts)?;
         io.set("mesh", mesh);
         Ok(())
     }
@@ -79,9 +116,10 @@ fn out_path(io: &Io<'_>, path: &str, kind: &str) -> Result<std::path::PathBuf, N
 pub struct SaveObj;
 impl Node for SaveObj {
     const KIND: &'static str = "mesh.save_obj";
-    const VERSION: u32 = 1;
-    const DOC: &'static str = "Saves a mesh as Wavefront OBJ (millimetres, one object per stroke) \
-        with its MTL and PNG atlas beside it (same stem, relative references, V up).";
+    const VERSION: u32 = 2;
+    const DOC: &'static str = "Saves a mesh as Wavefront OBJ (millimetres, one object per stroke, \
+        vertex normals) with its MTL and PNG atlas beside it (same stem, relative references, \
+        V up).";
     type Params = SavePathParams;
     fn ports(p: &mut Ports) {
         p.input::<Mesh>("mesh", "the mesh to save");
@@ -106,9 +144,9 @@ impl Node for SaveObj {
 pub struct SaveGlb;
 impl Node for SaveGlb {
     const KIND: &'static str = "mesh.save_glb";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Saves a mesh as glTF 2.0 binary (.glb): metres, one node and mesh \
-        per stroke, the atlas embedded as PNG, alpha-blended material.";
+        per stroke with normals, the atlas embedded as PNG, one opaque matte material.";
     type Params = SavePathParams;
     fn ports(p: &mut Ports) {
         p.input::<Mesh>("mesh", "the mesh to save");
@@ -143,16 +181,17 @@ impl Default for SaveStlParams {
 pub struct SaveStl;
 impl Node for SaveStl {
     const KIND: &'static str = "mesh.save_stl";
-    const VERSION: u32 = 1;
-    const DOC: &'static str = "Saves the relief's union height field as a watertight binary STL \
-        (millimetres): the height field on top, side walls, and a base plate `base_mm` thick.";
+    const VERSION: u32 = 2;
+    const DOC: &'static str = "Saves the relief mesh's surface as a watertight binary STL \
+        (millimetres): the same surface as the textured OBJ/GLB on top (what you print is what \
+        you see), side walls, and a base plate `base_mm` thick.";
     type Params = SaveStlParams;
     fn ports(p: &mut Ports) {
-        p.input::<Relief>("relief", "the relief to print");
+        p.input::<Mesh>("mesh", "the relief mesh (mesh.build) to print");
     }
     fn run(params: &SaveStlParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let path = out_path(io, &params.path, Self::KIND)?;
-        let stl = write_stl(io.input::<Relief>("relief")?, params.base_mm)?;
+        let stl = write_stl(io.input::<Mesh>("mesh")?, params.base_mm)?;
         io.write_file(&path, &stl)
     }
 }
@@ -161,24 +200,44 @@ impl Node for SaveStl {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PreviewParams {
-    /// Longer side of each view, pixels.
+    /// Longer side of the front view, pixels.
     pub size: u32,
-    /// Rotation of the two side views about the vertical axis, degrees (0–80).
+    /// Turn of the two side views about the vertical axis, degrees (0–80).
     pub angle_deg: f32,
+    /// Tilt of every view, degrees (−80–80; positive: seen from above).
+    pub tilt_deg: f32,
     /// Ambient light fraction in [0, 1].
     pub ambient: f32,
     /// Gap between the views, pixels.
     pub gap: u32,
+    /// Optional turntable: an animated PNG written here (relative to the graph file), the
+    /// relief swinging left and right; empty for none.
+    pub turntable: String,
+    /// Frames of the turntable (2–360).
+    pub turntable_frames: u32,
+    /// Longer side of the turntable's frames, pixels.
+    pub turntable_size: u32,
+    /// The turntable swings between −this and +this, degrees (0–80).
+    pub turntable_swing_deg: f32,
+    /// Time per turntable frame, milliseconds.
+    pub turntable_delay_ms: u16,
 }
 
 impl Default for PreviewParams {
     fn default() -> Self {
         let o = PreviewOptions::default();
+        let t = TurntableOptions::default();
         PreviewParams {
             size: o.size,
             angle_deg: o.angle_deg,
+            tilt_deg: o.tilt_deg,
             ambient: o.ambient,
             gap: o.gap,
+            turntable: String::new(),
+            turntable_frames: t.frames,
+            turntable_size: t.size,
+            turntable_swing_deg: t.swing_deg,
+            turntable_delay_ms: 80,
         }
     }
 }
@@ -187,26 +246,40 @@ impl Default for PreviewParams {
 pub struct Preview;
 impl Node for Preview {
     const KIND: &'static str = "render.preview";
-    const VERSION: u32 = 1;
-    const DOC: &'static str = "Renders a shaded preview of a relief: a contact sheet of three \
-        orthographic views (−angle, front, +angle about the vertical axis), Lambert shading \
-        with ambient, coloured by the strokes' RGBA over neutral grey. CPU only.";
+    const VERSION: u32 = 2;
+    const DOC: &'static str = "Renders the textured relief as a user sees it in a viewer: a \
+        contact sheet of three orthographic views (−angle, front, +angle about the vertical \
+        axis, tilted), the mesh's texture (the painting's colours) lit by Lambert shading with \
+        ambient; optionally a turntable as an animated PNG. CPU only.";
     type Params = PreviewParams;
     fn ports(p: &mut Ports) {
-        p.input::<Relief>("relief", "the relief to render")
-            .input::<StrokeSet>("strokes", "the strokes that colour it")
+        p.input::<Mesh>("mesh", "the textured relief mesh (mesh.build)")
             .output::<Image>("image", "the three views side by side (linear RGB)");
     }
     fn run(params: &PreviewParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let relief = io.input::<Relief>("relief")?;
-        let strokes = io.input::<StrokeSet>("strokes")?;
+        let mesh = io.input::<Mesh>("mesh")?;
         let opts = PreviewOptions {
             size: params.size,
             angle_deg: params.angle_deg,
+            tilt_deg: params.tilt_deg,
             ambient: params.ambient,
             gap: params.gap,
         };
-        let img = render_preview(relief, strokes, &opts)?;
+        let img = render_preview(mesh, &opts)?;
+        if !params.turntable.is_empty() {
+            let t = TurntableOptions {
+                size: params.turntable_size,
+                frames: params.turntable_frames,
+                swing_deg: params.turntable_swing_deg,
+                tilt_deg: params.tilt_deg,
+                ambient: params.ambient,
+                supersample: TurntableOptions::default().supersample,
+            };
+            let frames = render_turntable(mesh, &t)?;
+            let apng = encode_apng(&frames, params.turntable_delay_ms)?;
+            let path = io.resolve(&params.turntable);
+            io.write_file(&path, &apng)?;
+        }
         io.set("image", img);
         Ok(())
     }
@@ -245,13 +318,20 @@ mod tests {
         Build::run(&BuildParams::default(), &mut io).unwrap();
         let mesh = io.into_outputs()["mesh"].clone();
         assert!(mesh.downcast_ref::<Mesh>().is_some());
-        let kind = r.get("render.preview").unwrap();
-        let mut io = Io::new("p", &inputs, &kind.outputs, &env);
-        Preview::run(&PreviewParams::default(), &mut io).unwrap();
-        assert!(io.into_outputs()["image"].downcast_ref::<Image>().is_some());
-
         let mut minputs = BTreeMap::new();
         minputs.insert("mesh", mesh);
+        let kind = r.get("render.preview").unwrap();
+        let mut io = Io::new("p", &minputs, &kind.outputs, &env);
+        let pp = PreviewParams {
+            size: 64,
+            turntable: "turntable.png".into(),
+            turntable_frames: 4,
+            turntable_size: 32,
+            ..Default::default()
+        };
+        Preview::run(&pp, &mut io).unwrap();
+        assert!(io.into_outputs()["image"].downcast_ref::<Image>().is_some());
+
         let p = |s: &str| SavePathParams { path: s.into() };
         let mut io = Io::new("o", &minputs, &[], &env);
         SaveObj::run(&p("m/relief.obj"), &mut io).unwrap();
@@ -259,13 +339,13 @@ mod tests {
         SaveGlb::run(&p("relief.glb"), &mut io).unwrap();
         let mut io = Io::new("g", &minputs, &[], &env);
         assert!(SaveGlb::run(&p(""), &mut io).is_err());
-        let mut io = Io::new("s", &inputs, &[], &env);
+        let mut io = Io::new("s", &minputs, &[], &env);
         let stl = SaveStlParams {
             path: "relief.stl".into(),
             ..Default::default()
         };
         SaveStl::run(&stl, &mut io).unwrap();
-        let mut io = Io::new("s", &inputs, &[], &env);
+        let mut io = Io::new("s", &minputs, &[], &env);
         let bad = SaveStlParams {
             base_mm: -1.0,
             ..stl
@@ -273,6 +353,7 @@ mod tests {
         assert!(SaveStl::run(&bad, &mut io).is_err());
         let written: Vec<PathBuf> = env.files().into_iter().map(|w| w.0).collect();
         let names = [
+            "out/turntable.png",
             "out/m/relief.obj",
             "out/m/relief.mtl",
             "out/m/relief.png",

@@ -1,29 +1,27 @@
-//! A shaded preview of a relief: a contact sheet of three orthographic views, rotated about the
-//! vertical axis by `−angle`, 0 and `+angle` (thesis Fig. 6.2d shows a 30° view).
+//! Previews of the textured relief, rendered with [`crate::render`]: a contact sheet of three
+//! lit views (turned by `−angle`, 0 and `+angle` about the vertical axis, all tilted by `tilt`,
+//! thesis Fig. 6.2d shows a 30° view), and a turntable — frames swinging between `−swing` and
+//! `+swing` — written as an animated PNG.
 //!
-//! Colours are the strokes' RGBA composited in paint order over a neutral grey (the extracted
-//! strokes are the texture, thesis 6.2), shaded by Lambert's law with a little ambient light:
-//! `shade = ambient + (1 − ambient) · max(0, n · l)`, with the normal `n` from central
-//! differences of the heights and the light `l` fixed in view space (from the upper left,
-//! in front), so every view is lit the same way.
-//!
-//! A rotation about the vertical axis keeps every painting row in one image row, so each row
-//! is rendered as a 1-D polyline (the row's height profile, rotated) with a depth buffer:
-//! exact orthographic hidden-surface removal at `O(pixels)` per view, CPU only, deterministic.
-//! The relief is first resampled bilinearly so that its longer side is `size` pixels.
+//! The views show what a user opening the OBJ or GLB gets: the painting's colours on the
+//! strokes and the plate (the mesh's atlas), shaded by Lambert's law with ambient light from the
+//! mesh's normals. All views of one preview share one scale (millimetres per pixel).
 
-use crate::MeshError;
-use crate::mesh::check_inputs;
-use relievo_nodes_image::srgb::eotf;
-use relievo_types::{Image, Relief, StrokeSet};
+use crate::render::{RenderOptions, Shading, View, fit_window, render};
+use crate::{Mesh, MeshError};
+use rayon::prelude::*;
+use relievo_nodes_image::srgb::oetf;
+use relievo_types::Image;
 
 /// Options of [`render_preview`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreviewOptions {
-    /// Longer side of each view in pixels.
+    /// Longer side of the front view in pixels.
     pub size: u32,
-    /// Rotation of the side views about the vertical axis, degrees (0–80).
+    /// Turn of the two side views about the vertical axis, degrees (0–80).
     pub angle_deg: f32,
+    /// Tilt of every view about the horizontal axis, degrees (−80–80; positive: from above).
+    pub tilt_deg: f32,
     /// Ambient light fraction in `[0, 1]`.
     pub ambient: f32,
     /// Gap between the views, pixels.
@@ -34,279 +32,309 @@ impl Default for PreviewOptions {
     fn default() -> Self {
         PreviewOptions {
             size: 512,
-            angle_deg: 35.0,
-            ambient: 0.15,
+            angle_deg: 45.0,
+            tilt_deg: 20.0,
+            ambient: 0.25,
             gap: 4,
         }
     }
 }
 
-/// Linear grey the strokes are composited over.
-const PLATE_GREY: f32 = 0.6;
 /// Linear grey behind the relief.
-const CANVAS_GREY: f32 = 0.08;
+pub const CANVAS_GREY: f32 = 0.08;
+/// Margin round each view, as a fraction of its larger side.
+const MARGIN: f32 = 0.03;
 
-/// Renders the three views side by side (left view, front, right view) as a linear RGB image.
-///
-/// # Errors
-/// [`MeshError::Invalid`] for malformed or mismatched inputs or options out of range.
-pub fn render_preview(
-    relief: &Relief,
-    strokes: &StrokeSet,
-    opts: &PreviewOptions,
-) -> Result<Image, MeshError> {
-    check_inputs(relief, strokes)?;
+fn check(opts: &PreviewOptions) -> Result<(), MeshError> {
     if !(1..=8192).contains(&opts.size) {
         return Err(MeshError::Invalid(format!(
             "size must be 1–8192, got {}",
             opts.size
         )));
     }
-    if !(0.0..=80.0).contains(&opts.angle_deg) || !(0.0..=1.0).contains(&opts.ambient) {
+    if !(0.0..=80.0).contains(&opts.angle_deg)
+        || !(-80.0..=80.0).contains(&opts.tilt_deg)
+        || !(0.0..=1.0).contains(&opts.ambient)
+    {
         return Err(MeshError::Invalid(
-            "angle_deg must be in [0, 80] and ambient in [0, 1]".into(),
+            "angle_deg must be in [0, 80], tilt_deg in [−80, 80] and ambient in [0, 1]".into(),
         ));
     }
     if opts.gap > 1024 {
         return Err(MeshError::Invalid("gap must be at most 1024".into()));
     }
-    let (w, h) = (relief.width as usize, relief.height as usize);
-    // Stroke colours composited in paint order over the plate.
-    let mut col = vec![[PLATE_GREY; 3]; w * h];
-    for s in &strokes.strokes {
-        let rgb = s.color.map(|c| eotf(f32::from(c) / 255.0));
-        let [x0, y0, x1, y1] = s.bbox.map(|v| v as usize);
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let a = s.alpha[(y - y0) * (x1 - x0) + (x - x0)];
-                let c = &mut col[y * w + x];
-                for k in 0..3 {
-                    c[k] += (rgb[k] - c[k]) * a;
-                }
-            }
+    Ok(())
+}
+
+/// Renders views of `mesh`, each window fitted to its view (or `window`), at `px_per_mm`
+/// with `supersample²` samples a pixel.
+fn views(
+    mesh: &Mesh,
+    views: &[View],
+    px_per_mm: f32,
+    ambient: f32,
+    window: Option<[f32; 4]>,
+    supersample: u32,
+) -> Result<Vec<Image>, MeshError> {
+    views
+        .par_iter()
+        .map(|v| {
+            let win = window.unwrap_or_else(|| fit_window(mesh, v, MARGIN));
+            let w = (((win[2] - win[0]) * px_per_mm).round() as u32).clamp(1, 16384);
+            let h = (((win[3] - win[1]) * px_per_mm).round() as u32).clamp(1, 16384);
+            render(
+                mesh,
+                v,
+                &RenderOptions {
+                    width: w,
+                    height: h,
+                    window: win,
+                    shading: Shading::Lit { ambient },
+                    background: [CANVAS_GREY; 3],
+                    supersample,
+                },
+            )
+        })
+        .collect()
+}
+
+/// Renders the three views side by side (left view, front, right view), top-aligned on the
+/// canvas grey; a linear RGB image.
+///
+/// # Errors
+/// [`MeshError::Invalid`] for an invalid or empty mesh or options out of range.
+pub fn render_preview(mesh: &Mesh, opts: &PreviewOptions) -> Result<Image, MeshError> {
+    mesh.validate()?;
+    check(opts)?;
+    if mesh.triangles.is_empty() {
+        return Err(MeshError::Invalid("empty mesh".into()));
+    }
+    let (a, t) = (opts.angle_deg, opts.tilt_deg);
+    let vs = [
+        View {
+            yaw_deg: -a,
+            pitch_deg: t,
+        },
+        View {
+            yaw_deg: 0.0,
+            pitch_deg: t,
+        },
+        View {
+            yaw_deg: a,
+            pitch_deg: t,
+        },
+    ];
+    let front = fit_window(mesh, &vs[1], MARGIN);
+    let px_per_mm = opts.size as f32 / (front[2] - front[0]).max(front[3] - front[1]);
+    let imgs = views(mesh, &vs, px_per_mm, opts.ambient, None, 2)?;
+    let gap = opts.gap as usize;
+    let sheet_w = imgs.iter().map(Image::width).sum::<usize>() + 2 * gap;
+    let sheet_h = imgs.iter().map(Image::height).max().unwrap_or(1);
+    let mut out = vec![CANVAS_GREY; sheet_w * sheet_h * 3];
+    let mut x0 = 0;
+    for img in &imgs {
+        let w = img.width();
+        for (y, row) in img.as_slice().chunks_exact(3 * w).enumerate() {
+            let o = (y * sheet_w + x0) * 3;
+            out[o..o + 3 * w].copy_from_slice(row);
+        }
+        x0 += w + gap;
+    }
+    Image::from_vec(sheet_w, sheet_h, 3, out).map_err(|e| MeshError::Invalid(e.to_string()))
+}
+
+/// Options of [`render_turntable`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurntableOptions {
+    /// Longer side of each frame, pixels.
+    pub size: u32,
+    /// Number of frames (2–360).
+    pub frames: u32,
+    /// The relief swings between `−swing_deg` and `+swing_deg` (0–80).
+    pub swing_deg: f32,
+    /// Tilt of every frame, degrees (−80–80).
+    pub tilt_deg: f32,
+    /// Ambient light fraction in `[0, 1]`.
+    pub ambient: f32,
+    /// Samples per pixel along each axis (1–4).
+    pub supersample: u32,
+}
+
+impl Default for TurntableOptions {
+    fn default() -> Self {
+        TurntableOptions {
+            size: 320,
+            frames: 24,
+            swing_deg: 45.0,
+            tilt_deg: 20.0,
+            ambient: 0.25,
+            supersample: 1,
         }
     }
-    // Resample to the view resolution.
-    let scale = opts.size as f32 / w.max(h) as f32;
-    let wo = ((w as f32 * scale).round() as usize).max(1);
-    let ho = ((h as f32 * scale).round() as usize).max(1);
-    let (sx, sy) = (w as f32 / wo as f32, h as f32 / ho as f32);
-    let zpx = scale / relief.mm_per_px; // output pixels per millimetre
-    let mut z = vec![0.0f32; wo * ho];
-    let mut c = vec![[0.0f32; 3]; wo * ho];
-    let lerp_idx = |t: f32, n: usize| {
-        let t = t.clamp(0.0, (n - 1) as f32);
-        let i = (t.floor() as usize).min(n.saturating_sub(2));
-        (i, (i + 1).min(n - 1), t - i as f32)
-    };
-    for j in 0..ho {
-        let (y0, y1, fy) = lerp_idx((j as f32 + 0.5) * sy - 0.5, h);
-        for i in 0..wo {
-            let (x0, x1, fx) = lerp_idx((i as f32 + 0.5) * sx - 0.5, w);
-            let wts = [
-                (y0 * w + x0, (1.0 - fx) * (1.0 - fy)),
-                (y0 * w + x1, fx * (1.0 - fy)),
-                (y1 * w + x0, (1.0 - fx) * fy),
-                (y1 * w + x1, fx * fy),
-            ];
-            let (mut zz, mut cc) = (0.0f32, [0.0f32; 3]);
-            for (k, wt) in wts {
-                zz += relief.z_mm[k] * wt;
-                for (ch, v) in cc.iter_mut().zip(col[k]) {
-                    *ch += v * wt;
-                }
-            }
-            z[j * wo + i] = zz * zpx;
-            c[j * wo + i] = cc;
-        }
+}
+
+/// Renders the turntable frames: frame `k` is turned by `swing · sin(2πk / frames)`; all frames
+/// share one window (the union of the views' fits), so the relief does not jump.
+///
+/// # Errors
+/// [`MeshError::Invalid`] for an invalid or empty mesh or options out of range.
+pub fn render_turntable(mesh: &Mesh, opts: &TurntableOptions) -> Result<Vec<Image>, MeshError> {
+    mesh.validate()?;
+    if mesh.triangles.is_empty() {
+        return Err(MeshError::Invalid("empty mesh".into()));
     }
-    // Object-space normals (x right, y up, z out).
-    let mut nrm = vec![[0.0f32, 0.0, 1.0]; wo * ho];
-    for j in 0..ho {
-        for i in 0..wo {
-            let (il, ir) = (i.saturating_sub(1), (i + 1).min(wo - 1));
-            let (ju, jd) = (j.saturating_sub(1), (j + 1).min(ho - 1));
-            let dzdx = if ir > il {
-                (z[j * wo + ir] - z[j * wo + il]) / (ir - il) as f32
-            } else {
-                0.0
-            };
-            let dzdrow = if jd > ju {
-                (z[jd * wo + i] - z[ju * wo + i]) / (jd - ju) as f32
-            } else {
-                0.0
-            };
-            let n = [-dzdx, dzdrow, 1.0];
-            let l = (n[0] * n[0] + n[1] * n[1] + 1.0).sqrt();
-            nrm[j * wo + i] = n.map(|v| v / l);
-        }
-    }
-    let zmax = z.iter().copied().fold(0.0f32, f32::max);
-    let a = opts.angle_deg.to_radians();
-    let wc = ((wo as f32 + zmax * a.sin()).ceil() as usize).saturating_add(2);
-    if wc > 16 * 8192 {
+    if !(1..=4096).contains(&opts.size)
+        || !(2..=360).contains(&opts.frames)
+        || !(0.0..=80.0).contains(&opts.swing_deg)
+        || !(-80.0..=80.0).contains(&opts.tilt_deg)
+        || !(0.0..=1.0).contains(&opts.ambient)
+        || !(1..=4).contains(&opts.supersample)
+    {
         return Err(MeshError::Invalid(format!(
-            "relief too high to preview ({zmax} px of height at {} px)",
-            opts.size
+            "turntable: size must be 1–4096, frames 2–360, swing_deg 0–80, tilt_deg −80–80, \
+             ambient 0–1 and supersample 1–4, got {opts:?}"
         )));
     }
-    let gap = opts.gap as usize;
-    let sheet_w = 3 * wc + 2 * gap;
-    let mut out = vec![CANVAS_GREY; sheet_w * ho * 3];
-    let light = {
-        let l = [-0.45f32, 0.55, 1.0];
-        let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
-        l.map(|v| v / n)
-    };
-    let mut zbuf = vec![f32::NEG_INFINITY; wc];
-    let mut row_col = vec![[0.0f32; 3]; wc];
-    let mut pts: Vec<(f32, f32, [f32; 3])> = Vec::with_capacity(wo + 2);
-    for (v, theta) in [-a, 0.0, a].into_iter().enumerate() {
-        let (sn, cs) = theta.sin_cos();
-        let off = v * (wc + gap);
-        for j in 0..ho {
-            pts.clear();
-            let point = |x: f32, i: usize| {
-                let k = j * wo + i;
-                let (zz, n) = (z[k], nrm[k]);
-                let nx = n[0] * cs + n[2] * sn;
-                let nz = -n[0] * sn + n[2] * cs;
-                let lam = (nx * light[0] + n[1] * light[1] + nz * light[2]).max(0.0);
-                let shade = opts.ambient + (1.0 - opts.ambient) * lam;
-                (
-                    x * cs + zz * sn,
-                    -x * sn + zz * cs,
-                    c[k].map(|ch| ch * shade),
-                )
-            };
-            let half = wo as f32 / 2.0;
-            pts.push(point(-half, 0));
-            for i in 0..wo {
-                pts.push(point(i as f32 + 0.5 - half, i));
-            }
-            pts.push(point(half, wo - 1));
-            zbuf.fill(f32::NEG_INFINITY);
-            for seg in pts.windows(2) {
-                let (mut p, mut q) = (seg[0], seg[1]);
-                if p.0 > q.0 {
-                    std::mem::swap(&mut p, &mut q);
-                }
-                let dx = q.0 - p.0;
-                if dx <= 0.0 {
-                    continue;
-                }
-                // Columns whose centre X = col + 0.5 − wc/2 lies in [p.x, q.x).
-                let first = (p.0 + wc as f32 / 2.0 - 0.5).ceil().max(0.0) as usize;
-                let last = ((q.0 + wc as f32 / 2.0 - 0.5).ceil().max(0.0) as usize).min(wc);
-                for cidx in first..last {
-                    let x = cidx as f32 + 0.5 - wc as f32 / 2.0;
-                    let t = (x - p.0) / dx;
-                    let d = p.1 + (q.1 - p.1) * t;
-                    if d > zbuf[cidx] {
-                        zbuf[cidx] = d;
-                        row_col[cidx] = std::array::from_fn(|k| p.2[k] + (q.2[k] - p.2[k]) * t);
-                    }
-                }
-            }
-            let row = &mut out[(j * sheet_w + off) * 3..(j * sheet_w + off + wc) * 3];
-            for (cidx, px) in row.chunks_exact_mut(3).enumerate() {
-                if zbuf[cidx] > f32::NEG_INFINITY {
-                    px.copy_from_slice(&row_col[cidx]);
-                }
-            }
-        }
+    let vs: Vec<View> = (0..opts.frames)
+        .map(|k| View {
+            yaw_deg: opts.swing_deg * (std::f32::consts::TAU * k as f32 / opts.frames as f32).sin(),
+            pitch_deg: opts.tilt_deg,
+        })
+        .collect();
+    let mut win = [
+        f32::INFINITY,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NEG_INFINITY,
+    ];
+    for v in &vs {
+        let f = fit_window(mesh, v, MARGIN);
+        win = [
+            win[0].min(f[0]),
+            win[1].min(f[1]),
+            win[2].max(f[2]),
+            win[3].max(f[3]),
+        ];
     }
-    Image::from_vec(sheet_w, ho, 3, out).map_err(|e| MeshError::Invalid(e.to_string()))
+    let px_per_mm = opts.size as f32 / (win[2] - win[0]).max(win[3] - win[1]);
+    views(
+        mesh,
+        &vs,
+        px_per_mm,
+        opts.ambient,
+        Some(win),
+        opts.supersample,
+    )
+}
+
+/// Encodes frames (linear RGB, one size) as an animated PNG, 8-bit sRGB, looping forever,
+/// `delay_ms` per frame. Deterministic.
+///
+/// # Errors
+/// [`MeshError::Invalid`] for no frames or frames of different sizes or channels;
+/// [`MeshError::Encode`] when encoding fails.
+pub fn encode_apng(frames: &[Image], delay_ms: u16) -> Result<Vec<u8>, MeshError> {
+    let Some(first) = frames.first() else {
+        return Err(MeshError::Invalid("no frames".into()));
+    };
+    let (w, h) = (first.width(), first.height());
+    if frames
+        .iter()
+        .any(|f| (f.width(), f.height(), f.channels()) != (w, h, 3))
+    {
+        return Err(MeshError::Invalid(
+            "turntable frames must be RGB of one size".into(),
+        ));
+    }
+    let enc = |e: png::EncodingError| MeshError::Encode(e.to_string());
+    let (w32, h32) = (
+        u32::try_from(w).map_err(|_| MeshError::TooLarge("frame width".into()))?,
+        u32::try_from(h).map_err(|_| MeshError::TooLarge("frame height".into()))?,
+    );
+    let mut out = Vec::new();
+    {
+        let mut e = png::Encoder::new(&mut out, w32, h32);
+        e.set_color(png::ColorType::Rgb);
+        e.set_depth(png::BitDepth::Eight);
+        e.set_animated(frames.len() as u32, 0).map_err(enc)?;
+        e.set_frame_delay(delay_ms, 1000).map_err(enc)?;
+        let mut wr = e.write_header().map_err(enc)?;
+        for f in frames {
+            let bytes: Vec<u8> = f
+                .as_slice()
+                .iter()
+                .map(|&v| {
+                    (oetf(if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) }) * 255.0).round() as u8
+                })
+                .collect();
+            wr.write_image_data(&bytes).map_err(enc)?;
+        }
+        wr.finish().map_err(enc)?;
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::tests::discs;
+    use crate::mesh::tests::{build, discs};
 
     #[test]
-    fn sizes_flat_uniform_and_deterministic() {
+    fn contact_sheet_shows_the_textured_relief_lit() {
         let (relief, set) = discs(40);
+        let mesh = build(&relief, &set, 1);
         let opts = PreviewOptions {
             size: 80,
             ..Default::default()
         };
-        let img = render_preview(&relief, &set, &opts).unwrap();
-        assert_eq!(img.height(), 80);
-        let zmax = relief.max_z() / relief.mm_per_px * 2.0;
-        let wc = (80.0 + zmax * 35f32.to_radians().sin()).ceil() as usize + 2;
-        assert_eq!(img.width(), 3 * wc + 8);
-        assert_eq!(render_preview(&relief, &set, &opts).unwrap(), img);
-        // The domes are lit unevenly.
-        let s = img.as_slice();
-        assert!(s.iter().any(|&v| v > 0.3) && s.iter().any(|&v| v < 0.2));
-
-        // A flat relief without strokes: every view uniform over its middle.
-        let flat = Relief {
-            z_mm: vec![0.0; relief.z_mm.len()],
-            labels: vec![0; relief.labels.len()],
-            ..relief.clone()
-        };
-        let empty = StrokeSet {
-            strokes: vec![],
-            labels: vec![0; set.labels.len()],
-            ..set.clone()
-        };
-        let img = render_preview(&flat, &empty, &opts).unwrap();
-        let wc = 82;
-        assert_eq!(img.width(), 3 * wc + 8);
-        for v in 0..3 {
-            let mut vals = Vec::new();
-            for j in 0..80 {
-                for i in wc / 4..3 * wc / 4 {
-                    let k = (j * img.width() + v * (wc + 4) + i) * 3;
-                    vals.push([s_at(&img, k), s_at(&img, k + 1), s_at(&img, k + 2)]);
+        let img = render_preview(&mesh, &opts).unwrap();
+        assert_eq!(render_preview(&mesh, &opts).unwrap(), img);
+        assert!(img.height() >= 80 && img.width() > 3 * 70);
+        // The discs' reds are in the views (the painting's colours, not grey) and the domes are
+        // lit unevenly.
+        let px: Vec<&[f32]> = img.as_slice().chunks(3).collect();
+        let reddish = px
+            .iter()
+            .filter(|p| p[0] > 2.0 * p[2] && p[0] > 0.2)
+            .count();
+        assert!(reddish > 300, "{reddish}");
+        let lum: Vec<f32> = px.iter().map(|p| p[0] + p[1] + p[2]).collect();
+        assert!(lum.iter().any(|&l| l > 0.9) && lum.iter().any(|&l| l < 0.5));
+        assert!(render_preview(&mesh, &PreviewOptions { size: 0, ..opts }).is_err());
+        assert!(
+            render_preview(
+                &mesh,
+                &PreviewOptions {
+                    angle_deg: 90.0,
+                    ..opts
                 }
-            }
-            assert!(vals.iter().all(|p| p == &vals[0]), "view {v} not uniform");
-            assert!(vals[0][0] > CANVAS_GREY);
-        }
-        assert!(render_preview(&flat, &empty, &PreviewOptions { size: 0, ..opts }).is_err());
-        let tall = Relief {
-            z_mm: vec![1e30; flat.z_mm.len()],
-            ..flat.clone()
-        };
-        assert!(render_preview(&tall, &empty, &opts).is_err());
-    }
-
-    fn s_at(img: &Image, k: usize) -> f32 {
-        img.as_slice()[k]
+            )
+            .is_err()
+        );
     }
 
     #[test]
-    fn timing_512() {
-        let (relief, set) = discs(512);
-        let t = std::time::Instant::now();
-        let img = render_preview(&relief, &set, &PreviewOptions::default()).unwrap();
-        eprintln!(
-            "render.preview 512 px: {:?} ({}x{})",
-            t.elapsed(),
-            img.width(),
-            img.height()
+    fn turntable_frames_share_a_size_and_encode_as_apng() {
+        let (relief, set) = discs(24);
+        let mesh = build(&relief, &set, 1);
+        let opts = TurntableOptions {
+            size: 48,
+            frames: 6,
+            ..Default::default()
+        };
+        let frames = render_turntable(&mesh, &opts).unwrap();
+        assert_eq!(frames.len(), 6);
+        assert!(frames.iter().all(|f| f.width() == frames[0].width()));
+        assert_ne!(frames[1], frames[4], "the relief turns");
+        let apng = encode_apng(&frames, 80).unwrap();
+        let dec = png::Decoder::new(std::io::Cursor::new(&apng));
+        let reader = dec.read_info().unwrap();
+        let info = reader.info();
+        assert_eq!(info.animation_control.map(|a| a.num_frames), Some(6));
+        assert_eq!(
+            (info.width as usize, info.height as usize),
+            (frames[0].width(), frames[0].height())
         );
-        let t = std::time::Instant::now();
-        let m = crate::build_mesh(&relief, &set, &crate::BuildOptions::default()).unwrap();
-        let t_mesh = t.elapsed();
-        let t = std::time::Instant::now();
-        let obj = crate::obj::write_obj(&m, "r").unwrap();
-        let t_obj = t.elapsed();
-        let t = std::time::Instant::now();
-        let glb = crate::glb::write_glb(&m).unwrap();
-        let t_glb = t.elapsed();
-        let t = std::time::Instant::now();
-        let stl = crate::stl::write_stl(&relief, 2.0).unwrap();
-        let t_stl = t.elapsed();
-        eprintln!(
-            "512 px: mesh.build {t_mesh:?} ({} tris), obj {t_obj:?} ({} B), glb {t_glb:?} ({} B), stl {t_stl:?} ({} B)",
-            m.triangles.len(),
-            obj.obj.len(),
-            glb.len(),
-            stl.len()
-        );
+        assert!(encode_apng(&[], 80).is_err());
     }
 }
