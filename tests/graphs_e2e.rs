@@ -173,6 +173,7 @@ fn relief_graphs_write_every_export_and_the_preview() {
         ("graphs/relief.ron", "out/relief_synth"),
         ("graphs/lstroke_relief.ron", "out/relief"),
         ("graphs/relief_cues_demo.ron", "out/relief_cues"),
+        ("graphs/relief_dstroke.ron", "out/relief_dstroke"),
     ] {
         assert_ok(&run(t.path(), graph));
         let out = t.path().join(out);

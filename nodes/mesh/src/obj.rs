@@ -47,7 +47,7 @@ fn put_fixed(out: &mut Vec<u8>, v: f32, decimals: u32) {
     let mut frac = n % scale;
     if frac != 0 {
         let mut digits = decimals;
-        while frac % 10 == 0 {
+        while frac.is_multiple_of(10) {
             frac /= 10;
             digits -= 1;
         }

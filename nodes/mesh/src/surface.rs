@@ -464,7 +464,7 @@ pub fn build_surface(
             } else {
                 // The fan's centre: the middle grid vertex (its own height) for an even step,
                 // else the block's centre at the mean height of its grid vertices.
-                let c = if s % 2 == 0 {
+                let c = if s.is_multiple_of(2) {
                     b.grid(i0 + s / 2, j0 + s / 2)
                 } else {
                     let (mut zs, mut n) = (0.0f32, 0.0f32);
