@@ -30,19 +30,24 @@ pub fn register(r: &mut Registry) {
 pub struct BuildParams {
     /// Decimation: blocks of `step × step` cells wholly inside one stroke (or the plate) become
     /// one quad (1 = one cell per pixel). The outlines are never decimated.
+    #[schemars(range(min = 1, max = 4096))]
     pub step: u32,
     /// Texels of the texture atlas per pixel of the full-resolution painting (0.25–8). At 1 the
     /// front view reproduces the painting pixel for pixel.
+    #[schemars(range(min = 0.25, max = 8))]
     pub texel_density: f32,
     /// Window radius, in stroke (working) pixels, of the guided filter that upsamples the
     /// strokes' masks to the painting and places their outlines between pixel centres (0–64;
     /// larger: smoother outlines, less tied to the painting's edges).
+    #[schemars(range(min = 0, max = 64))]
     pub outline_radius: f32,
     /// Regulariser of that guided filter, on sRGB values squared (> 0; smaller: outlines keep
     /// closer to the painting's colour edges).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub outline_eps: f32,
     /// Triangles meeting at a vertex share a smooth normal when they turn by less than this,
     /// degrees (0–180); sharper folds, such as the top of a stroke's skirt, stay creased.
+    #[schemars(range(min = 0, max = 180))]
     pub crease_deg: f32,
 }
 
@@ -102,6 +107,7 @@ impl Node for Build {
 #[serde(default, deny_unknown_fields)]
 pub struct SavePathParams {
     /// Output file, relative to the graph file.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "file"))]
     pub path: String,
 }
 
@@ -163,8 +169,10 @@ impl Node for SaveGlb {
 #[serde(default, deny_unknown_fields)]
 pub struct SaveStlParams {
     /// Output file, relative to the graph file.
+    #[schemars(length(min = 1), extend("x-relievo-output" = "file"))]
     pub path: String,
     /// Thickness of the base plate under the background plane, millimetres (> 0).
+    #[schemars(extend("exclusiveMinimum" = 0), range(max = 1000))]
     pub base_mm: f32,
 }
 
@@ -200,24 +208,33 @@ impl Node for SaveStl {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PreviewParams {
-    /// Longer side of the front view, pixels.
+    /// Longer side of the front view, pixels (at most 4096).
+    #[schemars(range(min = 1, max = 4096))]
     pub size: u32,
     /// Turn of the two side views about the vertical axis, degrees (0–80).
+    #[schemars(range(min = 0, max = 80))]
     pub angle_deg: f32,
     /// Tilt of every view, degrees (−80–80; positive: seen from above).
+    #[schemars(range(min = -80, max = 80))]
     pub tilt_deg: f32,
     /// Ambient light fraction in [0, 1].
+    #[schemars(range(min = 0, max = 1))]
     pub ambient: f32,
     /// Gap between the views, pixels.
+    #[schemars(range(max = 1024))]
     pub gap: u32,
     /// Optional turntable: an animated PNG written here (relative to the graph file), the
     /// relief swinging left and right; empty for none.
+    #[schemars(extend("x-relievo-output" = "file"))]
     pub turntable: String,
     /// Frames of the turntable (2–360).
+    #[schemars(range(min = 2, max = 360))]
     pub turntable_frames: u32,
-    /// Longer side of the turntable's frames, pixels.
+    /// Longer side of the turntable's frames, pixels (at most 4096).
+    #[schemars(range(min = 1, max = 4096))]
     pub turntable_size: u32,
     /// The turntable swings between −this and +this, degrees (0–80).
+    #[schemars(range(min = 0, max = 80))]
     pub turntable_swing_deg: f32,
     /// Time per turntable frame, milliseconds.
     pub turntable_delay_ms: u16,
