@@ -6,7 +6,8 @@ and the STL, and renders them with a small numpy rasteriser (orthographic, z-buf
 texture lookup):
 
 - front, unlit, at the size of the stroke folder's `painting.png`: PSNR and mean absolute error
-  against `painting.png`, the share of pixels where nothing is hit, and the share where the
+  against `painting.png` (also with 3x3 samples per pixel box-filtered, as a viewer that does
+  not sample at pixel centres sees it), the share of pixels where nothing is hit, and the share where the
   background plate is hit although `labels.png` puts a stroke there;
 - the raised area (projected area whose front-most surface is above `--eps` mm) of each
   textured mesh and of the STL, on a 4x supersampled grid;
@@ -47,9 +48,8 @@ def load_glb(path):
         img = getattr(mat, "baseColorTexture", None)
         if id(img) not in textures:
             textures[id(img)] = None if img is None else _rgba(img)
-        nrm = None
-        if "vertex_normals" in g._cache.cache or g.vertex_normals is not None:
-            nrm = trimesh.transformations.transform_points(g.vertex_normals, transform, translate=False)
+        # The file's NORMAL attribute (trimesh keeps it as the vertex normals).
+        nrm = trimesh.transformations.transform_points(g.vertex_normals, transform, translate=False)
         parts.append(
             {
                 "name": str(gname),
@@ -364,6 +364,13 @@ def main():
             bgk = [k for k, p in enumerate(parts) if "background" in p["name"]]
             on_bg = np.isin(hit, bgk)
             r["plate_through_pct"] = float(np.mean(on_bg & (labels != 0)) * 100)
+        # An external viewer need not sample at pixel centres: render at 3x3 samples per pixel
+        # (bilinear texture lookups between texel centres) and box-filter back to the
+        # painting's size.
+        k = 3
+        big, _, _ = shade_render(parts, pw * k, ph * k, rect)
+        box = big.reshape(ph, k, pw, k, 3).mean(axis=(1, 3))
+        r["psnr_3x_box_db"] = float(-10 * math.log10(max(float(np.mean((box - painting) ** 2)), 1e-20)))
         dm = depth_map(parts, pw * ss, ph * ss, rect)
         r["raised_mm2"] = float(np.sum(dm > a.eps) * (rect[2] - rect[0]) * (rect[3] - rect[1]) / (pw * ph * ss * ss))
         res[name] = r
@@ -401,7 +408,7 @@ def main():
         for name in meshes:
             r = res[name]
             print(
-                f"{name}: PSNR {r['psnr_db']:.2f} dB, MAE {r['mae_255']:.2f}/255, no hit {r['no_hit_pct']:.3f} %, "
+                f"{name}: PSNR {r['psnr_db']:.2f} dB (3x3 samples box-filtered: {r['psnr_3x_box_db']:.2f} dB), MAE {r['mae_255']:.2f}/255, no hit {r['no_hit_pct']:.3f} %, "
                 f"plate through {r.get('plate_through_pct', float('nan')):.3f} %, front alpha {r['front_alpha']:.3f}, raised {r['raised_mm2']:.1f} mm² "
                 f"({r['raised_vs_stl_pct']:+.2f} % vs STL), {r['triangles']} triangles in {r['parts']} parts"
             )

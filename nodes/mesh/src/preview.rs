@@ -289,7 +289,15 @@ mod tests {
         };
         let img = render_preview(&mesh, &opts).unwrap();
         assert_eq!(render_preview(&mesh, &opts).unwrap(), img);
-        assert!(img.height() >= 80 && img.width() > 3 * 70);
+        // The front view's longer side is 80 px; each side view, turned by 45°, is at least
+        // cos 45° of the front's width (less its margins), and the gaps lie between them.
+        let side = (80.0 * std::f32::consts::FRAC_1_SQRT_2 * 0.9) as usize;
+        assert!(
+            img.height() >= 80 && img.width() >= 80 + 2 * opts.gap as usize + 2 * side,
+            "{}x{}",
+            img.width(),
+            img.height()
+        );
         // The discs' reds are in the views (the painting's colours, not grey) and the domes are
         // lit unevenly.
         let px: Vec<&[f32]> = img.as_slice().chunks(3).collect();
