@@ -148,8 +148,14 @@ def load_obj(path):
 
 
 def load_stl(path):
+    """The STL's facets that face the viewer (+z): seen from the front, the front-most surface
+    of a closed solid is always one of them, and the side walls and the bottom (a fan whose
+    triangles span the whole painting) would only cost the rasteriser memory."""
     m = trimesh.load(path, force="mesh", process=False)
-    return [{"name": "stl", "n": None, "v": np.asarray(m.vertices, float), "f": np.asarray(m.faces), "uv": None, "tex": None, "blend": False}]
+    v, f = np.asarray(m.vertices, float), np.asarray(m.faces)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    nz = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    return [{"name": "stl", "n": None, "v": v, "f": f[nz > 0], "uv": None, "tex": None, "blend": False}]
 
 
 def rasterise(parts, width, height, rect, view=None):
@@ -381,7 +387,7 @@ def main():
     dm = depth_map(stl, pw * ss, ph * ss, rect)
     res["stl"] = {
         "raised_mm2": float(np.sum(dm > a.eps) * (rect[2] - rect[0]) * (rect[3] - rect[1]) / (pw * ph * ss * ss)),
-        "triangles": int(len(stl[0]["f"])),
+        "front_facing_triangles": int(len(stl[0]["f"])),
     }
     for name in meshes:
         res[name]["raised_vs_stl_pct"] = 100 * (res[name]["raised_mm2"] / max(res["stl"]["raised_mm2"], 1e-12) - 1)
@@ -412,7 +418,7 @@ def main():
                 f"plate through {r.get('plate_through_pct', float('nan')):.3f} %, front alpha {r['front_alpha']:.3f}, raised {r['raised_mm2']:.1f} mm² "
                 f"({r['raised_vs_stl_pct']:+.2f} % vs STL), {r['triangles']} triangles in {r['parts']} parts"
             )
-        print(f"stl: raised {res['stl']['raised_mm2']:.1f} mm², {res['stl']['triangles']} triangles")
+        print(f"stl: raised {res['stl']['raised_mm2']:.1f} mm², {res['stl']['front_facing_triangles']} front-facing triangles")
 
 
 def _pad(rect, f):
