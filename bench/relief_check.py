@@ -346,6 +346,12 @@ def main():
     if os.path.exists(lpath):
         labels = np.asarray(Image.open(lpath)).astype(np.int64)
     res = {"painting": painting_path, "size": [pw, ph]}
+    # The ceiling of the 3x3 figure: a quad textured with the painting itself, sampled alike.
+    k = 3
+    ys, xs = np.mgrid[0 : ph * k, 0 : pw * k]
+    quv = np.stack([((xs + 0.5) / (pw * k)).ravel(), (1 - (ys + 0.5) / (ph * k)).ravel()], axis=1)
+    quad = sample(painting, quv).reshape(ph, k, pw, k, 3).mean(axis=(1, 3))
+    res["quad_psnr_3x_box_db"] = float(-10 * math.log10(max(float(np.mean((quad - painting) ** 2)), 1e-20)))
     meshes = {
         "glb": load_glb(os.path.join(d, "relief.glb")),
         "obj": load_obj(os.path.join(d, "relief.obj")),
@@ -373,7 +379,6 @@ def main():
         # An external viewer need not sample at pixel centres: render at 3x3 samples per pixel
         # (bilinear texture lookups between texel centres) and box-filter back to the
         # painting's size.
-        k = 3
         big, _, _ = shade_render(parts, pw * k, ph * k, rect)
         box = big.reshape(ph, k, pw, k, 3).mean(axis=(1, 3))
         r["psnr_3x_box_db"] = float(-10 * math.log10(max(float(np.mean((box - painting) ** 2)), 1e-20)))
@@ -418,6 +423,7 @@ def main():
                 f"plate through {r.get('plate_through_pct', float('nan')):.3f} %, front alpha {r['front_alpha']:.3f}, raised {r['raised_mm2']:.1f} mm² "
                 f"({r['raised_vs_stl_pct']:+.2f} % vs STL), {r['triangles']} triangles in {r['parts']} parts"
             )
+        print(f"painting quad (the 3x3 figure's ceiling): {res['quad_psnr_3x_box_db']:.2f} dB")
         print(f"stl: raised {res['stl']['raised_mm2']:.1f} mm², {res['stl']['front_facing_triangles']} front-facing triangles")
 
 
