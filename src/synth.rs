@@ -48,6 +48,12 @@ pub struct SynthArgs {
     /// `(coverage: (0.8, 1.0), relief: 2.0)`; missing fields keep their defaults.
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
+    /// Paintings closer to hand brush work than Algorithm 2's: textured strokes (bristle
+    /// streaks, dry-brush gaps, opacity along the stroke — in the painting, not in the
+    /// truth), strokes under 30 % visible pruned from the truth, large strokes first, long
+    /// strokes, same-colour crossings (`PaintParams::realistic`). Without it: Algorithm 2.
+    #[arg(long, conflicts_with = "params")]
+    pub realistic: bool,
     /// Turn data augmentation off.
     #[arg(long)]
     pub no_augment: bool,
@@ -64,6 +70,7 @@ fn setup(a: &SynthArgs) -> Result<(PaintParams, Option<StrokeLibrary>, Scenes), 
                 .map_err(|e| format!("cannot read {}: {e}", f.display()))?;
             ron::from_str::<PaintParams>(&text).map_err(|e| format!("{}: {e}", f.display()))?
         }
+        None if a.realistic => PaintParams::realistic(),
         None => PaintParams::default(),
     };
     if a.no_augment {

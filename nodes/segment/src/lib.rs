@@ -3,17 +3,24 @@
 //!
 //! - [`trapped_ball`]: edge mask → label map (every pixel in a region), node
 //!   `segment.trapped_ball`.
+//! - [`merge`]: the trapped-ball regions merged on their adjacency graph by a learned
+//!   affinity, and the background (paper, canvas) removed, node `segment.merge`.
 //! - [`guided`]: He et al.'s guided filter, grey and colour guides, `O(N)` box filters.
 //! - [`soft_segment`]: painting + hard labels → [`relievo_types::StrokeSet`] with soft alphas,
 //!   node `segment.soft_guided`.
 
 pub mod edt;
 pub mod guided;
+pub mod merge;
 pub mod nodes;
 pub mod soft;
 pub mod trapped_ball;
 
 pub use guided::{ColorGuide, box_sum, box_sum_rows, guided_filter_color, guided_filter_gray};
+pub use merge::{
+    Logistic, MergeParams, PAIR_FEATURES, REGION_FEATURES, Rag, fit_logistic, lab, merge_greedy,
+    merge_regions,
+};
 pub use nodes::register;
 pub use soft::{GuideSpace, SoftParams, hard_strokes, soft_segment};
 pub use trapped_ball::{

@@ -1,6 +1,8 @@
-//! The graph nodes of this crate: `segment.trapped_ball` and `segment.soft_guided`, thin
-//! adapters over [`crate::trapped_ball()`] and [`crate::soft_segment`].
+//! The graph nodes of this crate: `segment.trapped_ball`, `segment.merge` and
+//! `segment.soft_guided`, thin adapters over [`crate::trapped_ball()`],
+//! [`crate::merge_regions`] and [`crate::soft_segment`].
 
+use crate::merge::{Logistic, MergeParams, merge_regions};
 use crate::soft::{GuideSpace, SoftParams, soft_segment};
 use crate::trapped_ball::{
     TrappedBallParams, edge_mask, labels_to_regions, regions_to_labels, trapped_ball,
@@ -12,9 +14,9 @@ use relievo_types::{Image, StrokeSet};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-/// Registers `segment.trapped_ball` and `segment.soft_guided`.
+/// Registers `segment.trapped_ball`, `segment.merge` and `segment.soft_guided`.
 pub fn register(r: &mut Registry) {
-    r.add::<TrappedBall>().add::<SoftGuided>();
+    r.add::<TrappedBall>().add::<Merge>().add::<SoftGuided>();
 }
 
 /// Parameters of `segment.trapped_ball`.
@@ -97,6 +99,130 @@ impl Node for TrappedBall {
         let labels = trapped_ball(&mask, w, h, &p)?;
         io.set("preview", preview(&labels, &mask, w, h));
         io.set("regions", labels_to_regions(&labels, w as u32, h as u32));
+        Ok(())
+    }
+}
+
+/// Parameters of `segment.merge`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct MergeNodeParams {
+    /// Merge regions at all. `false` passes the regions through as they are, and with
+    /// `background: false` too the graph is the thesis's segmentation (§5.3) unchanged.
+    pub merge: bool,
+    /// Adjacent regions are merged, most affine pair first, while their affinity (the
+    /// probability that they are parts of one stroke) is at least this.
+    pub threshold: f32,
+    /// Width in pixels of the colour bands compared on either side of a boundary.
+    pub band: u32,
+    /// Regions smaller than this share of the image (0.0003 = 0.03 %) are merged into their
+    /// most affine neighbour at the end, so that specks do not become strokes.
+    pub min_share: f32,
+    /// The affinity model: `bias` and one weight per pair feature (`edge_mean`,
+    /// `edge_strong`, `band_dl`, `band_dab`, `mean_de`, `texture_diff`, `texture_max`,
+    /// `flow_agree`, `flow_coherence`, `enclosure`, `small_size`, `size_ratio`,
+    /// `continuation`; see the crate docs). The default was fitted on synthetic paintings
+    /// (`nodes/segment/README.md`).
+    pub affinity: Logistic,
+    /// Remove the background (paper, canvas): regions the background model rates above
+    /// `background_threshold` get no stroke.
+    pub background: bool,
+    /// The background model: `bias` and one weight per region feature (`lightness`,
+    /// `chroma`, `texture`, `edge_inside`, `frame_share`, `area_share`, `frame_de`,
+    /// `light_rank`, `lightness_sq`).
+    pub background_model: Logistic,
+    /// A region whose background probability is above this is background.
+    pub background_threshold: f32,
+}
+
+impl Default for MergeNodeParams {
+    fn default() -> Self {
+        let p = MergeParams::default();
+        MergeNodeParams {
+            merge: true,
+            threshold: p.threshold,
+            band: p.band,
+            min_share: p.min_share,
+            affinity: p.affinity,
+            background: p.background.is_some(),
+            background_model: p
+                .background
+                .unwrap_or_else(crate::merge::default_background),
+            background_threshold: p.background_threshold,
+        }
+    }
+}
+
+impl MergeNodeParams {
+    /// The algorithm's parameters.
+    #[must_use]
+    pub fn to_params(&self) -> MergeParams {
+        MergeParams {
+            affinity: self.affinity.clone(),
+            threshold: if self.merge {
+                self.threshold
+            } else {
+                f32::INFINITY
+            },
+            band: self.band,
+            min_share: if self.merge { self.min_share } else { 0.0 },
+            background: self.background.then(|| self.background_model.clone()),
+            background_threshold: self.background_threshold,
+        }
+    }
+}
+
+/// `segment.merge`.
+pub struct Merge;
+impl Node for Merge {
+    const KIND: &'static str = "segment.merge";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Strokes kept whole: trapped-ball regions merged on their \
+        adjacency graph, and the background removed (DStroke beyond the thesis).\n\
+        Adjacent regions are merged, most affine pair first, while a logistic affinity of \
+        the pair (edge-net probability along the shared boundary, colour of bands on either \
+        side, texture, texture flow, shape) is at least `threshold`; specks under \
+        `min_share` of the image join their most affine neighbour. Then regions a logistic \
+        background model rates as paper or canvas are dropped (label 0: no stroke). Region k \
+        of the output is stroke id k + 1.";
+    type Params = MergeNodeParams;
+    fn ports(p: &mut Ports) {
+        p.input::<Image>("painting", "the painting (linear RGB)")
+            .input::<Image>("edges", "edge probability, e.g. edges.predict's edges")
+            .input::<Regions>("regions", "hard regions, e.g. segment.trapped_ball")
+            .output::<Regions>(
+                "regions",
+                "the merged stroke regions; background pixels are in none",
+            )
+            .output::<Image>("preview", "regions in overlay colours, background black");
+    }
+    fn run(params: &MergeNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let painting = io.input::<Image>("painting")?;
+        let edges = io.input::<Image>("edges")?;
+        let regions = io.input::<Regions>("regions")?;
+        let (w, h) = (painting.width(), painting.height());
+        if (regions.width as usize, regions.height as usize) != (w, h)
+            || (edges.width(), edges.height()) != (w, h)
+        {
+            return Err(NodeError::msg(format!(
+                "the painting is {w}x{h} but the edges are {}x{} and the regions {}x{}",
+                edges.width(),
+                edges.height(),
+                regions.width,
+                regions.height
+            )));
+        }
+        let labels = regions_to_labels(regions)?;
+        let merged = merge_regions(painting, edges, &labels, &params.to_params())?;
+        let pv = merged
+            .iter()
+            .flat_map(|&l| if l == 0 { [0.0; 3] } else { overlay_color(l) })
+            .collect();
+        io.set(
+            "preview",
+            Image::from_vec(w, h, 3, pv).expect("sizes agree"),
+        );
+        io.set("regions", labels_to_regions(&merged, w as u32, h as u32));
         Ok(())
     }
 }
@@ -194,7 +320,14 @@ mod tests {
     fn edges_to_regions_to_soft_strokes_through_the_nodes() {
         let mut r = Registry::new();
         register(&mut r);
-        assert_eq!(r.names(), ["segment.soft_guided", "segment.trapped_ball"]);
+        assert_eq!(
+            r.names(),
+            [
+                "segment.merge",
+                "segment.soft_guided",
+                "segment.trapped_ball"
+            ]
+        );
         let env = MemoryEnv::default();
 
         // A 24x12 painting: red left, blue right; the edge map marks x = 12.

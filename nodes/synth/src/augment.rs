@@ -256,19 +256,19 @@ impl Warp {
                 }
                 let bw = dx1 - dx0;
                 let mut buf = vec![0.0f32; bw * (dy1 - dy0)];
+                let mut pbuf = s.paint.as_ref().map(|_| vec![0.0f32; bw * (dy1 - dy0)]);
                 let (mut nx0, mut ny0, mut nx1, mut ny1) = (usize::MAX, usize::MAX, 0, 0);
                 for y in dy0..dy1 {
                     for x in dx0..dx1 {
                         let (u, v) = self.inverse(x as f32 + 0.5, y as f32 + 0.5);
-                        let a = quantise_alpha(bilinear(
-                            &s.alpha,
-                            sw,
-                            sh,
-                            u - x0 as f32,
-                            v - y0 as f32,
-                        ));
+                        let (u, v) = (u - x0 as f32, v - y0 as f32);
+                        let a = quantise_alpha(bilinear(&s.alpha, sw, sh, u, v));
                         if a > 0.0 {
-                            buf[(y - dy0) * bw + (x - dx0)] = a;
+                            let i = (y - dy0) * bw + (x - dx0);
+                            buf[i] = a;
+                            if let (Some(src), Some(pb)) = (s.paint.as_ref(), pbuf.as_mut()) {
+                                pb[i] = quantise_alpha(bilinear(src, sw, sh, u, v));
+                            }
                             nx0 = nx0.min(x);
                             ny0 = ny0.min(y);
                             nx1 = nx1.max(x + 1);
@@ -279,11 +279,14 @@ impl Warp {
                 if nx0 >= nx1 {
                     return None;
                 }
-                let (bbox, alpha) = crop(&buf, [dx0, dy0, dx1, dy1], [nx0, ny0, nx1, ny1]);
+                let outer = [dx0, dy0, dx1, dy1];
+                let inner = [nx0, ny0, nx1, ny1];
+                let (bbox, alpha) = crop(&buf, outer, inner);
                 Some(RawStroke {
                     bbox,
                     alpha,
                     color: s.color,
+                    paint: pbuf.map(|pb| crop(&pb, outer, inner).1),
                 })
             })
             .collect()
@@ -382,6 +385,7 @@ mod tests {
                 .map(quantise_alpha)
                 .collect(),
             color: [1, 2, 3],
+            paint: None,
         };
         let out = wp.apply(std::slice::from_ref(&s));
         assert_eq!(out.len(), 1);
@@ -445,6 +449,7 @@ mod tests {
             bbox: [2, 2, 10, 6],
             alpha: vec![1.0; 32],
             color: [9, 9, 9],
+            paint: None,
         };
         for seed in 0..16 {
             let wp = Warp::draw(&AugmentParams::default(), &mut Rng::new(seed), 16, 12);

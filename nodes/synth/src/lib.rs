@@ -33,6 +33,7 @@ mod render;
 mod rng;
 mod sample;
 mod scenes;
+mod texture;
 mod truth;
 
 use std::path::{Path, PathBuf};
@@ -47,6 +48,7 @@ pub use sample::{
     sample_with, write_sample,
 };
 pub use scenes::Scenes;
+pub use texture::TextureParams;
 pub use truth::HARD_ALPHA;
 
 use relievo_nodes_image::io::ImageIoError;

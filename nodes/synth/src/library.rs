@@ -22,6 +22,7 @@ pub struct StrokeTemplate {
     levels: Vec<Array2<f32>>,
     axis: f32,
     length: f32,
+    thickness: f32,
     anchor: [f32; 2],
 }
 
@@ -83,6 +84,7 @@ impl StrokeTemplate {
             }
         }
         let length = (hi - lo + 1.0) as f32;
+        let thickness = (m as f32 / length).max(1.0);
 
         let (rcx, rcy) = (w as f64 / 2.0, h as f64 / 2.0);
         let mut best = (f64::INFINITY, [rcx as f32, rcy as f32]);
@@ -132,6 +134,7 @@ impl StrokeTemplate {
             levels,
             axis: axis as f32,
             length,
+            thickness,
             anchor,
         })
     }
@@ -165,6 +168,11 @@ impl StrokeTemplate {
     #[must_use]
     pub fn length(&self) -> f32 {
         self.length
+    }
+    /// Mean thickness across the principal axis, pixels: total opacity over [`Self::length`].
+    #[must_use]
+    pub fn thickness(&self) -> f32 {
+        self.thickness
     }
     /// The point (x, y, pixel centres at +0.5) that is put on the ROI.
     #[must_use]

@@ -32,6 +32,7 @@ use crate::SynthError;
 use crate::augment::AugmentParams;
 use crate::library::{StrokeLibrary, StrokeTemplate, bilinear};
 use crate::rng::Rng;
+use crate::texture::{StrokeTexture, TextureParams};
 use relievo_nodes_strokes::folder::MAX_STROKE_ID;
 
 /// Parameters of [`crate::paint`]: the painting loop (Algorithm 2), the lighting (line 21,
@@ -70,6 +71,26 @@ pub struct PaintParams {
     pub ambient: f32,
     /// Data augmentation.
     pub augment: AugmentParams,
+    /// Brush texture inside strokes (bristle streaks, dry-brush gaps, opacity along the
+    /// stroke), composited but not in the truth or the edge map. `null` (the default): the
+    /// library's alpha maps as they are, as in Algorithm 2.
+    pub texture: Option<TextureParams>,
+    /// Strokes less visible than this share of their own hard region are left out of the
+    /// truth and the edge map (still painted): what a person marking strokes would mark.
+    /// 0 (the default): every stroke is in the truth, as in Algorithm 2.
+    pub min_visible: f32,
+    /// Large strokes first: the upper end of `stroke_size` falls towards the lower end as
+    /// the canvas gets covered (log-linearly in the covered share), as a painter blocks in
+    /// masses before details. `false` (the default): every stroke log-uniform in
+    /// `stroke_size`.
+    pub coarse_to_fine: bool,
+    /// Each stroke is stretched along its axis by a factor log-uniform in `[min, max]`
+    /// (long, calligraphy-like strokes); `[1, 1]` (the default) keeps the library's shapes.
+    pub stretch: [f32; 2],
+    /// After a kept stroke, with this probability a second stroke of the same colour is
+    /// painted across it at the same place (turned by 40–140°): overlapping, crossing
+    /// strokes of one colour. 0 (the default): none.
+    pub cross_share: f32,
 }
 
 impl Default for PaintParams {
@@ -85,6 +106,34 @@ impl Default for PaintParams {
             relief: 1.0,
             ambient: 0.2,
             augment: AugmentParams::default(),
+            texture: None,
+            min_visible: 0.0,
+            coarse_to_fine: false,
+            stretch: [1.0, 1.0],
+            cross_share: 0.0,
+        }
+    }
+}
+
+impl PaintParams {
+    /// The options of this module beyond Algorithm 2 at the settings that make paintings
+    /// closer to hand brush work (used by `relievo synth --realistic`): textured strokes,
+    /// strokes under 30 % visible pruned, coarse to fine sizes from 8 % to 40 % of the side,
+    /// at most 300 strokes (hand paintings of this size hold about 60–350), strokes
+    /// stretched up to 2.5×, one stroke in seven crossed by one of its colour, coverage
+    /// 0.6–0.9 (paper shows).
+    #[must_use]
+    pub fn realistic() -> Self {
+        PaintParams {
+            coverage: [0.6, 0.9],
+            stroke_size: [0.08, 0.4],
+            max_strokes: 300,
+            texture: Some(TextureParams::default()),
+            min_visible: 0.3,
+            coarse_to_fine: true,
+            stretch: [1.0, 2.5],
+            cross_share: 0.15,
+            ..PaintParams::default()
         }
     }
 }
@@ -130,6 +179,28 @@ impl PaintParams {
         if !(0.0..=1.0).contains(&self.ambient) {
             return bad(format!("ambient must be in [0, 1], not {}", self.ambient));
         }
+        if let Some(t) = &self.texture {
+            t.validate()?;
+        }
+        if !(0.0..=1.0).contains(&self.min_visible) {
+            return bad(format!(
+                "min_visible must be in [0, 1], not {}",
+                self.min_visible
+            ));
+        }
+        let [e0, e1] = self.stretch;
+        if !(e0 >= 1.0 && e1 >= e0 && e1 <= 20.0) {
+            return bad(format!(
+                "stretch must be [min, max] with 1 <= min <= max <= 20, not {:?}",
+                self.stretch
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.cross_share) {
+            return bad(format!(
+                "cross_share must be in [0, 1], not {}",
+                self.cross_share
+            ));
+        }
         self.augment.validate()
     }
 }
@@ -163,13 +234,22 @@ pub struct PaintStats {
     pub stop: StopReason,
 }
 
-/// A kept stroke: its box `[x0, y0, x1, y1)` in canvas pixels, its alpha over the box
-/// (multiples of 1/255) and its sRGB colour.
+/// A kept stroke: its box `[x0, y0, x1, y1)` in canvas pixels, its alpha (its shape) over
+/// the box (multiples of 1/255), its sRGB colour and, for a textured stroke, the opacity it
+/// paints with (shape × texture, same box), which only the canvas sees.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct RawStroke {
     pub bbox: [usize; 4],
     pub alpha: Vec<f32>,
     pub color: [u8; 3],
+    pub paint: Option<Vec<f32>>,
+}
+
+impl RawStroke {
+    /// The opacity composited onto the canvas.
+    pub fn paint_alpha(&self) -> &[f32] {
+        self.paint.as_deref().unwrap_or(&self.alpha)
+    }
 }
 
 /// Linear value of each 8-bit sRGB code: what a stroke's [`relievo_types::Stroke::color`]
@@ -216,6 +296,7 @@ fn dist2(a: &[f32], b: &[f32]) -> f32 {
 /// radians, scaled by `scale` and, with `mirror`, reflected across its own x axis first.
 /// Sampling is bilinear in the reduced copy of the template nearest to the scale (so that
 /// small strokes do not alias); alpha is quantised to multiples of 1/255.
+#[cfg(test)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn stamp(
     t: &StrokeTemplate,
@@ -227,6 +308,47 @@ pub(crate) fn stamp(
     w: usize,
     h: usize,
 ) -> Option<([usize; 4], Vec<f32>)> {
+    let pl = Placement {
+        cx,
+        cy,
+        rot,
+        scale,
+        mirror,
+        stretch: 1.0,
+    };
+    stamp_with(t, &pl, None, w, h).map(|(b, a, _)| (b, a))
+}
+
+/// Where and how a template is placed: anchor at `(cx, cy)`, turned by `rot`, scaled by
+/// `scale`, mirrored across its own x axis first with `mirror`, and stretched along its own
+/// principal axis by `stretch` (1 = as it is).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Placement {
+    pub cx: f32,
+    pub cy: f32,
+    pub rot: f32,
+    pub scale: f32,
+    pub mirror: bool,
+    pub stretch: f32,
+}
+
+/// [`stamp`] with a stretch along the template's axis and, for a textured stroke, the
+/// opacity it paints with (shape × [`StrokeTexture::factor`], quantised; same box).
+pub(crate) fn stamp_with(
+    t: &StrokeTemplate,
+    pl: &Placement,
+    texture: Option<&StrokeTexture>,
+    w: usize,
+    h: usize,
+) -> Option<([usize; 4], Vec<f32>, Option<Vec<f32>>)> {
+    let Placement {
+        cx,
+        cy,
+        rot,
+        scale,
+        mirror,
+        stretch,
+    } = *pl;
     let levels = t.levels();
     let mut level = 0;
     let mut s_eff = scale;
@@ -241,11 +363,19 @@ pub(crate) fn stamp(
     let [ax, ay] = t.anchor();
     let m = if mirror { -1.0 } else { 1.0 };
     let (c, s) = (rot.cos(), rot.sin());
+    // The template's own axis, for the stretch and the texture coordinates.
+    let (ac, as_) = (t.axis().cos(), t.axis().sin());
+    let stretch = stretch.max(1.0);
 
     let (tw, th) = (t.width() as f32, t.height() as f32);
     let (mut bx0, mut by0, mut bx1, mut by1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
     for (ux, uy) in [(0.0, 0.0), (tw, 0.0), (0.0, th), (tw, th)] {
-        let (dx, dy) = (ux - ax, (uy - ay) * m);
+        let (mut ox, mut oy) = (ux - ax, uy - ay);
+        if stretch != 1.0 {
+            let (al, acr) = ((ox * ac + oy * as_) * stretch, -ox * as_ + oy * ac);
+            (ox, oy) = (al * ac - acr * as_, al * as_ + acr * ac);
+        }
+        let (dx, dy) = (ox, oy * m);
         let px = cx + scale * (c * dx - s * dy);
         let py = cy + scale * (s * dx + c * dy);
         bx0 = bx0.min(px);
@@ -261,18 +391,37 @@ pub(crate) fn stamp(
     }
     let bw = x1 - x0;
     let mut buf = vec![0.0f32; bw * (y1 - y0)];
+    let mut pbuf = texture.map(|_| vec![0.0f32; bw * (y1 - y0)]);
     let inv = 1.0 / (scale * k);
-    let (ax, ay) = (ax / k, ay / k);
+    let (axk, ayk) = (ax / k, ay / k);
+    let (len, thick) = (t.length().max(1.0), t.thickness().max(1.0));
     let (mut nx0, mut ny0, mut nx1, mut ny1) = (usize::MAX, usize::MAX, 0, 0);
     for y in y0..y1 {
         let dy = y as f32 + 0.5 - cy;
         for x in x0..x1 {
             let dx = x as f32 + 0.5 - cx;
-            let ux = ax + (c * dx + s * dy) * inv;
-            let uy = ay + m * (-s * dx + c * dy) * inv;
+            // Template coordinates (in the reduced level); a stretched stroke is unstretched
+            // along the template's axis about the anchor.
+            let mut ux = axk + (c * dx + s * dy) * inv;
+            let mut uy = ayk + m * (-s * dx + c * dy) * inv;
+            if stretch != 1.0 {
+                let (ox, oy) = (ux - axk, uy - ayk);
+                let (al, acr) = ((ox * ac + oy * as_) / stretch, -ox * as_ + oy * ac);
+                ux = axk + al * ac - acr * as_;
+                uy = ayk + al * as_ + acr * ac;
+            }
             let a = quantise_alpha(bilinear(la, lw, lh, ux, uy));
             if a > 0.0 {
-                buf[(y - y0) * bw + (x - x0)] = a;
+                let i = (y - y0) * bw + (x - x0);
+                buf[i] = a;
+                if let (Some(tex), Some(pb)) = (texture, pbuf.as_mut()) {
+                    // Along and across the axis, level-0 template pixels from the anchor.
+                    let (ox, oy) = ((ux - axk) * k, (uy - ayk) * k);
+                    let (al, acr) = (ox * ac + oy * as_, -ox * as_ + oy * ac);
+                    let along = al / len + 0.5;
+                    pb[i] =
+                        quantise_alpha(a * tex.factor(along, al * stretch / thick, acr / thick));
+                }
                 nx0 = nx0.min(x);
                 ny0 = ny0.min(y);
                 nx1 = nx1.max(x + 1);
@@ -283,7 +432,9 @@ pub(crate) fn stamp(
     if nx0 >= nx1 {
         return None;
     }
-    Some(crop(&buf, [x0, y0, x1, y1], [nx0, ny0, nx1, ny1]))
+    let (bbox, alpha) = crop(&buf, [x0, y0, x1, y1], [nx0, ny0, nx1, ny1]);
+    let paint = pbuf.map(|pb| crop(&pb, [x0, y0, x1, y1], [nx0, ny0, nx1, ny1]).1);
+    Some((bbox, alpha, paint))
 }
 
 /// The part `inner` of a row-major buffer over box `outer`.
@@ -419,6 +570,35 @@ struct State {
     covered_alpha: f32,
 }
 
+impl State {
+    /// Composites a kept stroke (its painting opacity) onto the canvas and updates the error
+    /// and the accumulated opacity; returns how many pixels became covered.
+    fn put(&mut self, s: &RawStroke, col: [f32; 3], scene: &[f32], w: usize) -> usize {
+        let [x0, y0, x1, y1] = s.bbox;
+        let bw = x1 - x0;
+        let pa = s.paint_alpha();
+        let mut covered = 0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let a = pa[(y - y0) * bw + (x - x0)];
+                if a > 0.0 {
+                    let i = y * w + x;
+                    for (c, &v) in self.canvas[i * 3..i * 3 + 3].iter_mut().zip(&col) {
+                        *c = over(*c, v, a);
+                    }
+                    self.err[i] = dist2(&scene[i * 3..i * 3 + 3], &self.canvas[i * 3..i * 3 + 3]);
+                    let was = self.acc[i] > self.covered_alpha;
+                    self.acc[i] = over(self.acc[i], 1.0, a);
+                    if !was && self.acc[i] > self.covered_alpha {
+                        covered += 1;
+                    }
+                }
+            }
+        }
+        covered
+    }
+}
+
 /// Mean scene colour over the in-image part of the 3×3 neighbourhood of `(x, y)` (line 7).
 fn mean3x3(scene: &[f32], w: usize, h: usize, x: usize, y: usize) -> [f32; 3] {
     let mut s = [0.0f32; 3];
@@ -510,7 +690,25 @@ pub(crate) fn paint_strokes(
         let random_dir = rng.angle();
         let flip = rng.chance(0.5);
         let mirror = rng.chance(0.5);
-        let len = rng.log_uniform(p.stroke_size[0], p.stroke_size[1]) * longer;
+        let top = if p.coarse_to_fine {
+            // The largest size falls log-linearly from max to min with the covered share.
+            let progress = (covered as f32 / need.max(1) as f32).clamp(0.0, 1.0);
+            p.stroke_size[1] * (p.stroke_size[0] / p.stroke_size[1]).powf(progress)
+        } else {
+            p.stroke_size[1]
+        };
+        let len = rng.log_uniform(p.stroke_size[0], top) * longer;
+        // Options beyond Algorithm 2 draw only when they are on, so that the default
+        // recipe's random sequence (and its samples) stay as they were.
+        let stretch = if p.stretch == [1.0, 1.0] {
+            1.0
+        } else {
+            rng.log_uniform(p.stretch[0], p.stretch[1])
+        };
+        let texture = p
+            .texture
+            .as_ref()
+            .and_then(|tp| StrokeTexture::draw(tp, rng));
         let (g0, g1) = (gx[ri], gy[ri]);
         let dir = if g0.hypot(g1) > 1e-6 {
             g1.atan2(g0) + FRAC_PI_2
@@ -519,29 +717,34 @@ pub(crate) fn paint_strokes(
         };
         let rot = dir - t.axis() + if flip { PI } else { 0.0 };
         let scale = (len.max(2.0) / t.length().max(1.0)).clamp(1e-3, 1e3);
-        let placed = stamp(
-            t,
-            rx as f32 + 0.5,
-            ry as f32 + 0.5,
+        let placement = Placement {
+            cx: rx as f32 + 0.5,
+            cy: ry as f32 + 0.5,
             rot,
             scale,
             mirror,
-            w,
-            h,
-        );
-        let Some((bbox, alpha)) = placed else {
+            stretch,
+        };
+        let Some((bbox, alpha, paint)) = stamp_with(t, &placement, texture.as_ref(), w, h) else {
             st.tried[ri] = true;
             tiles.rebuild_pixel(ri, &st);
             continue;
+        };
+        let stroke = RawStroke {
+            bbox,
+            alpha,
+            color: code,
+            paint,
         };
 
         // Lines 9–10: keep the stroke only if the footprint error goes down.
         let [x0, y0, x1, y1] = bbox;
         let bw = x1 - x0;
+        let pa = stroke.paint_alpha();
         let (mut before, mut after, mut painted) = (0.0f64, 0.0f64, 0usize);
         for y in y0..y1 {
             for x in x0..x1 {
-                let a = alpha[(y - y0) * bw + (x - x0)];
+                let a = pa[(y - y0) * bw + (x - x0)];
                 if a > 0.0 {
                     let i = y * w + x;
                     let c = &st.canvas[i * 3..i * 3 + 3];
@@ -565,33 +768,44 @@ pub(crate) fn paint_strokes(
 
         // Lines 11–16: keep it (edges and heights are derived from the kept strokes later).
         let roi_before = st.err[ri];
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let a = alpha[(y - y0) * bw + (x - x0)];
-                if a > 0.0 {
-                    let i = y * w + x;
-                    for (c, &v) in st.canvas[i * 3..i * 3 + 3].iter_mut().zip(&col) {
-                        *c = over(*c, v, a);
-                    }
-                    st.err[i] = dist2(&scene[i * 3..i * 3 + 3], &st.canvas[i * 3..i * 3 + 3]);
-                    let was = st.acc[i] > p.covered_alpha;
-                    st.acc[i] = over(st.acc[i], 1.0, a);
-                    if !was && st.acc[i] > p.covered_alpha {
-                        covered += 1;
-                    }
-                }
-            }
-        }
+        covered += st.put(&stroke, col, scene, w);
         if st.err[ri] >= roi_before {
             st.tried[ri] = true;
         }
         tiles.rebuild_box(bbox, &st);
         tiles.rebuild_pixel(ri, &st);
-        strokes.push(RawStroke {
-            bbox,
-            alpha,
-            color: code,
-        });
+        strokes.push(stroke);
+
+        // An option beyond Algorithm 2: a stroke of the same colour across this one.
+        if p.cross_share > 0.0 && rng.chance(p.cross_share) && strokes.len() < max_strokes {
+            let t2 = &templates[rng.below(templates.len())];
+            let turn = rng.uniform(40f32.to_radians(), 140f32.to_radians());
+            let sign = if rng.chance(0.5) { 1.0 } else { -1.0 };
+            let mirror2 = rng.chance(0.5);
+            let texture2 = p
+                .texture
+                .as_ref()
+                .and_then(|tp| StrokeTexture::draw(tp, rng));
+            let crossing = Placement {
+                rot: dir + sign * turn - t2.axis(),
+                scale: (len.max(2.0) / t2.length().max(1.0)).clamp(1e-3, 1e3),
+                mirror: mirror2,
+                ..placement
+            };
+            if let Some((bbox2, alpha2, paint2)) =
+                stamp_with(t2, &crossing, texture2.as_ref(), w, h)
+            {
+                let cross = RawStroke {
+                    bbox: bbox2,
+                    alpha: alpha2,
+                    color: code,
+                    paint: paint2,
+                };
+                covered += st.put(&cross, col, scene, w);
+                tiles.rebuild_box(bbox2, &st);
+                strokes.push(cross);
+            }
+        }
     };
     let stats = PaintStats {
         target,

@@ -16,7 +16,7 @@ use crate::paint::{PaintParams, PaintStats, paint_strokes};
 use crate::render::{normalise, random_light, render};
 use crate::rng::{Rng, derive_seed, stream};
 use crate::scenes::{Scenes, to_rgb};
-use crate::truth::{edges, replay};
+use crate::truth::{edges, marked_strokes, replay_marked};
 
 /// A synthetic painting with its exact ground truth (the outputs of Algorithm 2, after line 21).
 #[derive(Clone, Debug, PartialEq)]
@@ -36,7 +36,10 @@ pub struct Sample {
     /// them), colours and the hard label map; `truth.painting` is [`Self::painting`].
     /// A stroke's id is its paint order from 1 and `layer` is its paint order from 0.
     /// Strokes fully hidden by later ones are kept (they are needed to reproduce the
-    /// canvas); their label area is 0.
+    /// canvas); their label area is 0. With [`PaintParams::min_visible`] the strokes less
+    /// visible than that are left out (ids then count the strokes kept, `layer` is still the
+    /// paint order), and with [`PaintParams::texture`] a stroke's alpha is its shape, without
+    /// the texture the canvas was painted with.
     pub truth: StrokeSet,
     /// What the painting loop did.
     pub stats: PaintStats,
@@ -97,7 +100,20 @@ pub fn paint(
     if u32::try_from(strokes.len()).is_err() {
         return Err(SynthError::Params("too many strokes for u32 ids".into()));
     }
-    let r = replay(&strokes, w, h);
+    let marked = marked_strokes(&strokes, w, h, params.min_visible);
+    let mut r = replay_marked(&strokes, w, h, &marked);
+    // Truth ids: the marked strokes numbered from 1 in paint order.
+    let mut new_id = vec![0u32; strokes.len() + 1];
+    let mut next = 0u32;
+    for (k, &m) in marked.iter().enumerate() {
+        if m {
+            next += 1;
+            new_id[k + 1] = next;
+        }
+    }
+    for l in &mut r.labels {
+        *l = new_id[*l as usize];
+    }
     let e = edges(&r.labels, w, h);
     let light = match params.light {
         Some(l) => normalise(l),
@@ -123,8 +139,9 @@ pub fn paint(
         strokes: strokes
             .into_iter()
             .enumerate()
+            .filter(|(k, _)| marked[*k])
             .map(|(k, s)| Stroke {
-                id: k as u32 + 1,
+                id: new_id[k + 1],
                 layer: k as u32,
                 color: s.color,
                 bbox: s.bbox.map(|v| v as u32),

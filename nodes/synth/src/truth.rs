@@ -25,7 +25,16 @@ pub(crate) struct Replay {
 /// [`HARD_ALPHA`], and builds the height map: for each stroke, the heights inside its hard
 /// mask `S` are set to their mean (`H[S] = Avg(H[S])`), then its alpha is added as its
 /// thickness (`H = H + ST`, `ST = SA`).
+#[cfg(test)]
 pub(crate) fn replay(strokes: &[RawStroke], w: usize, h: usize) -> Replay {
+    replay_marked(strokes, w, h, &vec![true; strokes.len()])
+}
+
+/// `replay` where only the strokes with `marked[k]` are in the label map (the others are
+/// composited and add height but own no pixel: strokes pruned from the truth). A textured
+/// stroke is composited with its painting opacity ([`RawStroke::paint_alpha`]); its shape
+/// alone gives labels and heights.
+pub(crate) fn replay_marked(strokes: &[RawStroke], w: usize, h: usize, marked: &[bool]) -> Replay {
     let n = w * h;
     let mut canvas = vec![1.0f32; n * 3];
     let mut labels = vec![0u32; n];
@@ -50,18 +59,22 @@ pub(crate) fn replay(strokes: &[RawStroke], w: usize, h: usize) -> Replay {
             0.0
         };
         let id = u32::try_from(k + 1).unwrap_or(u32::MAX);
+        let pa = s.paint_alpha();
         for y in y0..y1 {
             for x in x0..x1 {
-                let a = s.alpha[(y - y0) * bw + (x - x0)];
+                let j = (y - y0) * bw + (x - x0);
+                let a = s.alpha[j];
                 if a <= 0.0 {
                     continue;
                 }
                 let i = y * w + x;
                 for c in 0..3 {
-                    canvas[i * 3 + c] = over(canvas[i * 3 + c], col[c], a);
+                    canvas[i * 3 + c] = over(canvas[i * 3 + c], col[c], pa[j]);
                 }
                 if a > HARD_ALPHA {
-                    labels[i] = id;
+                    if marked[k] {
+                        labels[i] = id;
+                    }
                     height[i] = mean;
                 }
                 height[i] += a;
@@ -72,6 +85,59 @@ pub(crate) fn replay(strokes: &[RawStroke], w: usize, h: usize) -> Replay {
         canvas,
         labels,
         height,
+    }
+}
+
+/// Which strokes a person would mark: strokes whose visible share of their hard region
+/// (alpha > [`HARD_ALPHA`]) is under `min_visible` are unmarked, the least visible half of
+/// them per round, the shares measured again after each round (unmarking a stroke can only
+/// uncover others), until every marked stroke is visible enough. Strokes with no hard pixel
+/// are unmarked when `min_visible > 0`.
+pub(crate) fn marked_strokes(
+    strokes: &[RawStroke],
+    w: usize,
+    h: usize,
+    min_visible: f32,
+) -> Vec<bool> {
+    let mut marked = vec![true; strokes.len()];
+    if min_visible <= 0.0 {
+        return marked;
+    }
+    loop {
+        let labels = replay_marked(strokes, w, h, &marked).labels;
+        let mut low: Vec<(f64, usize)> = Vec::new();
+        for (k, s) in strokes.iter().enumerate() {
+            if !marked[k] {
+                continue;
+            }
+            let [x0, y0, x1, y1] = s.bbox;
+            let bw = x1 - x0;
+            let (mut all, mut seen) = (0u64, 0u64);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    if s.alpha[(y - y0) * bw + (x - x0)] > HARD_ALPHA {
+                        all += 1;
+                        seen += u64::from(labels[y * w + x] as usize == k + 1);
+                    }
+                }
+            }
+            let share = if all == 0 {
+                0.0
+            } else {
+                seen as f64 / all as f64
+            };
+            if share < f64::from(min_visible) {
+                low.push((share, k));
+            }
+        }
+        if low.is_empty() {
+            return marked;
+        }
+        low.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let take = low.len().div_ceil(2);
+        for &(_, k) in &low[..take] {
+            marked[k] = false;
+        }
     }
 }
 
@@ -112,11 +178,13 @@ mod tests {
                 bbox: [0, 0, 3, 1],
                 alpha: vec![1.0, 1.0, 1.0],
                 color: [0, 0, 0],
+                paint: None,
             },
             RawStroke {
                 bbox: [2, 0, 4, 1],
                 alpha: vec![1.0, 0.4],
                 color: [255, 255, 255],
+                paint: None,
             },
         ]
     }
@@ -155,11 +223,13 @@ mod tests {
                 bbox: [1, 1, 3, 3],
                 alpha: vec![1.0; 4],
                 color: [0, 0, 0],
+                paint: None,
             },
             RawStroke {
                 bbox: [0, 0, 4, 4],
                 alpha: vec![1.0; 16],
                 color: [9, 9, 9],
+                paint: None,
             },
         ];
         let r = replay(&s, 4, 4);
