@@ -46,6 +46,9 @@ pub enum Command {
     /// Train the DStroke edge net (thesis section 5.2, pix2pix) on a `relievo synth` data set:
     /// progress bar with the losses, validation on held-out samples, checkpoints, resume.
     TrainEdges(crate::train_edges::TrainArgs),
+    /// Fit `segment.merge`'s models (merge affinity, background) on paintings with known
+    /// strokes and pick its threshold on held-out ones.
+    TrainMerge(crate::train_merge::TrainMergeArgs),
     /// The stroke benchmark: builds paintings with exact per-stroke truth (calligraphy in
     /// distinct colours and in one ink, painted scenes with a distinct and a similar palette),
     /// runs graphs on them and prints valid / detection rate, mIoU and F1@0.5 per set and
@@ -164,6 +167,7 @@ pub fn main_with(cli: Cli, registry: &Registry) -> i32 {
         Command::Eval(a) => cmd_eval(&a),
         Command::Synth(a) => crate::synth::cmd_synth(&a),
         Command::TrainEdges(a) => crate::train_edges::cmd_train_edges(&a),
+        Command::TrainMerge(a) => crate::train_merge::cmd_train_merge(&a),
         Command::BenchStrokes(a) => crate::bench_strokes::cmd_bench_strokes(&a, registry),
         Command::Cache { command } => cmd_cache(command),
     }

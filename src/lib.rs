@@ -10,6 +10,7 @@ pub mod eval;
 mod render;
 pub mod synth;
 pub mod train_edges;
+pub mod train_merge;
 
 pub use relievo_exec as exec;
 pub use relievo_graph as graph;

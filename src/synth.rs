@@ -13,9 +13,36 @@ use relievo_nodes_synth::{AugmentParams, Dataset, PaintParams, Scenes, StrokeLib
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// Which painter makes the samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum SynthKind {
+    /// Algorithm 2 (thesis §5.1) on scene images, with the options of `--params` /
+    /// `--realistic`.
+    #[default]
+    Algorithm2,
+    /// Characters written with the stroke benchmark's ink brush model (bristle streaks,
+    /// dry-brush gaps, opacity along the stroke) on mottled paper, half in one ink, half in
+    /// 3–5 distinct inks; characters from `--hanzi`. Edges: the strokes' marked shapes.
+    Calligraphy,
+    /// Procedural scenes painted by the stroke benchmark's layered painter with real brush
+    /// tips, half with a distinct palette, half with a narrow ramp. Edges: the strokes'
+    /// marked shapes.
+    Painted,
+}
+
 /// Arguments of `synth`.
 #[derive(Args, Debug, Clone)]
 pub struct SynthArgs {
+    /// Which painter: Algorithm 2 (the default), or the stroke benchmark's calligraphy or
+    /// painter on other sources and seeds (training data like the benchmark's paintings; use
+    /// seeds other than the benchmark's).
+    #[arg(long, value_enum, default_value_t = SynthKind::Algorithm2)]
+    pub kind: SynthKind,
+    /// Characters for `--kind calligraphy`, in the format of `data/hanzi/strokes.json`
+    /// (hanzi-writer-data objects, a JSON array or one per line). Use characters the
+    /// benchmark does not: `bench/dstroke_train_data.sh` extracts such a file.
+    #[arg(long, value_name = "FILE")]
+    pub hanzi: Option<PathBuf>,
     /// Number of samples.
     #[arg(long, default_value_t = 16)]
     pub count: u64,
@@ -94,9 +121,92 @@ fn setup(a: &SynthArgs) -> Result<(PaintParams, Option<StrokeLibrary>, Scenes), 
     Ok((params, lib, scenes))
 }
 
+/// `synth --kind calligraphy|painted`.
+fn cmd_synth_benchlike(a: &SynthArgs) -> i32 {
+    use relievo_nodes_edgenet::data::{TrainKind, load_glyphs, write_train_range};
+    if a.scenes.is_some() || a.brushes.is_some() || a.params.is_some() || a.realistic {
+        eprintln!("error: --scenes, --brushes, --params and --realistic are for --kind algorithm2");
+        return 2;
+    }
+    let kind = if a.kind == SynthKind::Calligraphy {
+        TrainKind::Calligraphy
+    } else {
+        TrainKind::Painted
+    };
+    let glyphs = match (&a.hanzi, kind) {
+        (Some(f), _) => match load_glyphs(f) {
+            Ok(g) => g,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return 2;
+            }
+        },
+        (None, TrainKind::Calligraphy) => {
+            eprintln!("error: --kind calligraphy needs --hanzi FILE");
+            return 2;
+        }
+        (None, TrainKind::Painted) => Vec::new(),
+    };
+    let Some(end) = a.start.checked_add(a.count) else {
+        eprintln!("error: --start + --count overflows");
+        return 2;
+    };
+    let bar = progress(a);
+    let t0 = Instant::now();
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(a.jobs).build() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    let r = pool.install(|| {
+        write_train_range(&a.out, kind, a.start..end, a.seed, a.size, &glyphs, &|| bar.inc(1))
+    });
+    bar.finish_and_clear();
+    match r {
+        Ok(written) => {
+            println!(
+                "synth: {written} written, {} skipped in {:.2} s -> {}",
+                a.count as usize - written,
+                t0.elapsed().as_secs_f64(),
+                a.out.display()
+            );
+            0
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
+}
+
+fn progress(a: &SynthArgs) -> ProgressBar {
+    let target = if a.quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let bar = ProgressBar::with_draw_target(Some(a.count), target);
+    bar.set_style(
+        ProgressStyle::with_template("  synth {msg} [{bar:30}] {pos}/{len} {per_sec} {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{}px", a.size));
+    bar
+}
+
 /// Runs `synth`; returns the exit code (0 ok, 1 a sample failed, 2 bad arguments).
 #[must_use]
 pub fn cmd_synth(a: &SynthArgs) -> i32 {
+    if a.kind != SynthKind::Algorithm2 {
+        return cmd_synth_benchlike(a);
+    }
+    if a.hanzi.is_some() {
+        eprintln!("error: --hanzi is for --kind calligraphy");
+        return 2;
+    }
     let (params, lib, scenes) = match setup(a) {
         Ok(s) => s,
         Err(e) => {
@@ -116,18 +226,7 @@ pub fn cmd_synth(a: &SynthArgs) -> i32 {
             return 2;
         }
     };
-    let target = if a.quiet {
-        ProgressDrawTarget::hidden()
-    } else {
-        ProgressDrawTarget::stderr()
-    };
-    let bar = ProgressBar::with_draw_target(Some(a.count), target);
-    bar.set_style(
-        ProgressStyle::with_template("  synth {msg} [{bar:30}] {pos}/{len} {per_sec} {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    bar.set_message(format!("{}px", a.size));
+    let bar = progress(a);
     let t0 = Instant::now();
     let result = d.write_range_on(a.jobs, &a.out, a.start..end, &|_, _| bar.inc(1));
     bar.finish_and_clear();

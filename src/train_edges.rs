@@ -61,6 +61,11 @@ pub struct TrainArgs {
     /// Continue the run checkpointed in `--out`.
     #[arg(long)]
     pub resume: bool,
+    /// Start a fresh run's generator from these weights (an `edges.bpk` with its `.json`
+    /// beside it, e.g. `nodes/edgenet/weights/edges_cpu.bpk`): fine-tuning. Ignored when
+    /// resuming.
+    #[arg(long, value_name = "WEIGHTS")]
+    pub init: Option<PathBuf>,
     /// Worker threads (0 = one per core).
     #[arg(long, short = 'j', default_value_t = 0)]
     pub jobs: usize,
@@ -102,7 +107,7 @@ pub fn edge_score(net: &EdgeNet, pairs: &[Pair]) -> Result<EdgeScore, String> {
         let srgb = interleaved(p);
         let prob = net.predict(&srgb, w, h).map_err(|e| e.to_string())?;
         let pred: Vec<bool> = prob.iter().map(|&v| v > 0.5).collect();
-        let truth: Vec<bool> = p.edges.iter().map(|&v| v > 0.0).collect();
+        let truth: &[bool] = &p.edges;
         for y in 0..h {
             for x in 0..w {
                 let i = y * w + x;
@@ -142,11 +147,7 @@ pub fn edge_score(net: &EdgeNet, pairs: &[Pair]) -> Result<EdgeScore, String> {
 /// Loads the true stroke sets of the validation folders, in [`load_pairs`]' order (`None` for
 /// a folder without one).
 fn load_val_truth(dir: &Path) -> Vec<Option<relievo_types::StrokeSet>> {
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|r| r.filter_map(Result::ok).map(|e| e.path()).collect())
-        .unwrap_or_default();
-    dirs.retain(|p| p.join("painting.png").is_file() && p.join("edges.png").is_file());
-    dirs.sort();
+    let dirs = relievo_nodes_edgenet::train::sample_dirs(dir).unwrap_or_default();
     dirs.iter()
         .map(|d| relievo_nodes_strokes::load_folder(d).ok())
         .collect()
@@ -175,7 +176,8 @@ pub fn stroke_score(
         let labels = trapped_ball(&edge_mask(&edges, 0.5), w, h, &TrappedBallParams::default())
             .map_err(|e| e.to_string())?;
         let pred = hard_strokes(&t.painting, &labels).map_err(|e| e.to_string())?;
-        let m = relievo_nodes_metrics::evaluate(&pred, t).map_err(|e| e.to_string())?;
+        let m = relievo_nodes_metrics::evaluate_with(&pred, t, relievo_nodes_metrics::Regions::Amodal)
+            .map_err(|e| e.to_string())?;
         miou += m.mean_iou;
         f1 += m.f1_at_05;
         n += 1;
@@ -186,21 +188,11 @@ pub fn stroke_score(
 /// A pair's painting as interleaved sRGB in `[0, 1]` (what [`EdgeNet::predict`] takes).
 #[must_use]
 pub fn interleaved(p: &Pair) -> Vec<f32> {
-    let n = p.width * p.height;
-    let mut out = vec![0.0; 3 * n];
-    for i in 0..n {
-        for c in 0..3 {
-            out[i * 3 + c] = (p.painting[c * n + i] + 1.0) * 0.5;
-        }
-    }
-    out
+    p.interleaved()
 }
 
-fn count_samples(dir: &Path) -> std::io::Result<usize> {
-    Ok(std::fs::read_dir(dir)?
-        .filter_map(Result::ok)
-        .filter(|e| e.path().join("painting.png").is_file() && e.path().join("edges.png").is_file())
-        .count())
+fn count_samples(dir: &Path) -> Result<usize, relievo_nodes_edgenet::EdgeNetError> {
+    Ok(relievo_nodes_edgenet::train::sample_dirs(dir)?.len())
 }
 
 fn write_weights(
@@ -274,7 +266,28 @@ fn train(args: &TrainArgs) -> Result<(), String> {
             config.batch = b;
         }
         config.balanced_l1 = !args.plain_l1;
-        Trainer::new(config).map_err(|e| e.to_string())?
+        let mut t = Trainer::new(config).map_err(|e| e.to_string())?;
+        if let Some(w) = &args.init {
+            let side = w.with_extension("json");
+            let info: WeightsInfo = std::fs::read_to_string(&side)
+                .map_err(|e| format!("{}: {e}", side.display()))
+                .and_then(|s| {
+                    serde_json::from_str(&s).map_err(|e| format!("{}: {e}", side.display()))
+                })?;
+            if info.net != t.state.config.net {
+                return Err(format!(
+                    "{}: the weights are for {:?}, this run trains {:?}",
+                    w.display(),
+                    info.net,
+                    t.state.config.net
+                ));
+            }
+            let bytes = std::fs::read(w).map_err(|e| format!("{}: {e}", w.display()))?;
+            t.init_generator(&bytes)
+                .map_err(|e| format!("{}: {e}", w.display()))?;
+            eprintln!("train-edges: generator initialised from {}", w.display());
+        }
+        t
     };
     let crop = trainer.state.config.crop;
     if let Some(p) = pairs.iter().find(|p| p.width < crop || p.height < crop) {

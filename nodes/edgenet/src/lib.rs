@@ -2,11 +2,14 @@
 //! brush strokes, trained on synthetic paintings with ground truth (Algorithm 2, `relievo
 //! synth`), in burn on the flex CPU backend.
 //!
+//! - [`data`]: training paintings from the stroke benchmark's renderers on other sources,
+//!   with edge maps of the strokes' marked shapes;
 //! - [`net`]: the generator `G` (U-Net) and the 70×70 PatchGAN discriminator `D`;
 //! - [`train`]: the cGAN + λ·L1 objective (Eq. 5.1–5.4), checkpoints and resume;
 //! - [`predict`]: inference on any image size;
 //! - [`nodes`]: the `edges.predict` node, which ships trained CPU weights.
 
+pub mod data;
 pub mod net;
 pub mod nodes;
 pub mod predict;

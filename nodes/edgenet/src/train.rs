@@ -108,17 +108,30 @@ impl TrainConfig {
     }
 }
 
-/// One training pair: a painting and its stroke edge map, both in `[-1, 1]`.
+/// One training pair: a painting and its stroke edge map, stored compactly (8-bit codes and
+/// flags: thousands of pairs fit in memory) and fed to the nets in `[-1, 1]`.
 #[derive(Clone, Debug)]
 pub struct Pair {
     /// Width in pixels.
     pub width: usize,
     /// Height in pixels.
     pub height: usize,
-    /// Planar RGB (`3·w·h`), sRGB-encoded values mapped from `[0, 1]` to `[-1, 1]`.
-    pub painting: Vec<f32>,
-    /// `w·h` values, 1 on stroke edges, −1 elsewhere.
-    pub edges: Vec<f32>,
+    /// Planar RGB (`3·w·h`), 8-bit sRGB codes (the net sees `code / 255 · 2 − 1`).
+    pub painting: Vec<u8>,
+    /// `w·h` flags, `true` on stroke edges (the net's target is 1 there, −1 elsewhere).
+    pub edges: Vec<bool>,
+}
+
+impl Pair {
+    /// The painting as interleaved sRGB in `[0, 1]` (what [`crate::EdgeNet::predict`]
+    /// takes).
+    #[must_use]
+    pub fn interleaved(&self) -> Vec<f32> {
+        let n = self.width * self.height;
+        (0..3 * n)
+            .map(|i| f32::from(self.painting[(i % 3) * n + i / 3]) / 255.0)
+            .collect()
+    }
 }
 
 /// A small deterministic generator (SplitMix64) for crops, mirroring and order.
@@ -299,6 +312,22 @@ impl Trainer {
         write_atomic(&dir.join("state.json"), &json)
     }
 
+    /// Starts the generator from trained weights (a `.bpk` of
+    /// [`Trainer::save_generator`], f16 or f32) instead of random ones: fine-tuning. The
+    /// discriminator and the optimisers start fresh.
+    ///
+    /// # Errors
+    /// [`EdgeNetError::Weights`] when the bytes are not a generator of this configuration.
+    pub fn init_generator(&mut self, bytes: &[u8]) -> Result<(), EdgeNetError> {
+        let record = ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes.to_vec()))
+            .map_err(|e| EdgeNetError::Weights(e.to_string()))?
+            .cast_to_module_dtype();
+        let g = self.g.clone();
+        self.g = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| g.load_record(record)))
+            .map_err(|_| EdgeNetError::Weights("the weights do not fit the network sizes".into()))?;
+        Ok(())
+    }
+
     /// Whether the next step starts a new epoch (every pair of the current one was used).
     #[must_use]
     pub fn at_epoch_end(&self, pairs: usize) -> bool {
@@ -419,32 +448,26 @@ fn crop_into(
         for y in y0..y0 + c {
             for i in 0..c {
                 let x = if mirror { x0 + c - 1 - i } else { x0 + i };
-                xs.push(plane[y * w + x]);
+                xs.push(f32::from(plane[y * w + x]) / 255.0 * 2.0 - 1.0);
             }
         }
     }
     for y in y0..y0 + c {
         for i in 0..c {
             let x = if mirror { x0 + c - 1 - i } else { x0 + i };
-            ys.push(p.edges[y * w + x]);
+            ys.push(if p.edges[y * w + x] { 1.0 } else { -1.0 });
         }
     }
 }
 
-/// Loads the training pairs of a `relievo synth` folder: every sub-folder holding
-/// `painting.png` and `edges.png`, in name order.
+/// Loads the training pairs of a `relievo synth` folder: every folder under it holding
+/// `painting.png` and `edges.png` ([`sample_dirs`]), in path order.
 ///
 /// # Errors
 /// [`EdgeNetError::Io`] / [`EdgeNetError::Image`] naming the file; [`EdgeNetError::Config`]
 /// when there is no sample.
 pub fn load_pairs(dir: &Path) -> Result<Vec<Pair>, EdgeNetError> {
-    let mut dirs: Vec<PathBuf> = fs::read_dir(dir)
-        .map_err(|e| EdgeNetError::io(dir, e))?
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .filter(|p| p.join("painting.png").is_file() && p.join("edges.png").is_file())
-        .collect();
-    dirs.sort();
+    let dirs = sample_dirs(dir)?;
     if dirs.is_empty() {
         return Err(EdgeNetError::Config(format!(
             "{}: no sample folders with painting.png and edges.png (make some with `relievo synth`)",
@@ -453,6 +476,35 @@ pub fn load_pairs(dir: &Path) -> Result<Vec<Pair>, EdgeNetError> {
     }
     use rayon::prelude::*;
     dirs.par_iter().map(|d| load_pair(d)).collect()
+}
+
+/// The sample folders under `dir`: every folder holding `painting.png` and `edges.png`, at
+/// any depth (so a folder of data sets of several kinds is one data set), sorted by path.
+///
+/// # Errors
+/// [`EdgeNetError::Io`] when `dir` cannot be read.
+pub fn sample_dirs(dir: &Path) -> Result<Vec<PathBuf>, EdgeNetError> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        if d.join("painting.png").is_file() && d.join("edges.png").is_file() {
+            out.push(d);
+            continue;
+        }
+        let entries = fs::read_dir(&d).map_err(|e| EdgeNetError::io(&d, e))?;
+        for e in entries.filter_map(Result::ok) {
+            let p = e.path();
+            let hidden = p
+                .file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with('.'));
+            if p.is_dir() && !hidden {
+                stack.push(p);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
 }
 
 /// Loads one sample folder's `painting.png` and `edges.png`.
@@ -483,17 +535,13 @@ pub fn load_pair(dir: &Path) -> Result<Pair, EdgeNetError> {
     }
     let (w, h) = (painting.width(), painting.height());
     let src = painting.as_slice();
-    let mut planar = vec![0.0; 3 * w * h];
+    let mut planar = vec![0u8; 3 * w * h];
     for i in 0..w * h {
         for c in 0..3 {
-            planar[c * w * h + i] = src[i * 3 + c] * 2.0 - 1.0;
+            planar[c * w * h + i] = (src[i * 3 + c].clamp(0.0, 1.0) * 255.0).round() as u8;
         }
     }
-    let edges = edges
-        .as_slice()
-        .iter()
-        .map(|&e| if e > 0.5 { 1.0 } else { -1.0 })
-        .collect();
+    let edges = edges.as_slice().iter().map(|&e| e > 0.5).collect();
     Ok(Pair {
         width: w,
         height: h,

@@ -14,7 +14,7 @@ fn rng_turn() -> std::sync::MutexGuard<'static, ()> {
 
 /// A painting of two flat discs on a background and its edge map (the disc outlines).
 fn discs(w: usize, h: usize, shift: f32) -> Pair {
-    let mut painting = vec![0.0; 3 * w * h];
+    let mut painting = vec![0u8; 3 * w * h];
     let mut label = vec![0u8; w * h];
     for y in 0..h {
         for x in 0..w {
@@ -31,17 +31,17 @@ fn discs(w: usize, h: usize, shift: f32) -> Pair {
         }
     }
     let colours = [[0.9, 0.85, 0.7], [0.3, 0.5, 0.8], [0.8, 0.3, 0.2]];
-    let mut edges = vec![-1.0; w * h];
+    let mut edges = vec![false; w * h];
     for y in 0..h {
         for x in 0..w {
             let l = label[y * w + x];
             for c in 0..3 {
-                painting[c * w * h + y * w + x] = colours[l as usize][c] * 2.0 - 1.0;
+                painting[c * w * h + y * w + x] = (colours[l as usize][c] * 255.0f32).round() as u8;
             }
             let differs = (x + 1 < w && label[y * w + x + 1] != l)
                 || (y + 1 < h && label[(y + 1) * w + x] != l);
             if differs {
-                edges[y * w + x] = 1.0;
+                edges[y * w + x] = true;
             }
         }
     }
@@ -76,10 +76,7 @@ fn pairs() -> Vec<Pair> {
 }
 
 fn interleaved(p: &Pair) -> Vec<f32> {
-    let n = p.width * p.height;
-    (0..3 * n)
-        .map(|i| (p.painting[(i % 3) * n + i / 3] + 1.0) * 0.5)
-        .collect()
+    p.interleaved()
 }
 
 #[test]

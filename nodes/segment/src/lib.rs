@@ -19,7 +19,7 @@ pub mod trapped_ball;
 pub use guided::{ColorGuide, box_sum, box_sum_rows, guided_filter_color, guided_filter_gray};
 pub use merge::{
     Logistic, MergeParams, PAIR_FEATURES, REGION_FEATURES, Rag, fit_logistic, lab, merge_greedy,
-    merge_regions,
+    merge_regions, oracle_pairs, paper_gaps,
 };
 pub use nodes::register;
 pub use soft::{GuideSpace, SoftParams, hard_strokes, soft_segment};

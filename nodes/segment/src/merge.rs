@@ -25,6 +25,9 @@
 //!    region's features `g` ([`REGION_FEATURES`]: lightness, chroma, texture, edge
 //!    probability inside, how much of the frame it holds, its colour against the frame's
 //!    median colour); regions above `background_threshold` get label 0 (no stroke).
+//! 5. **Paper gaps**: where the paper shows through a stroke (dry brush, faint bristle
+//!    streaks), the pixels less than halfway from the paper's colour to the stroke's leave
+//!    the stroke ([`paper_gaps`]), as a stroke's region is where its opacity exceeds one half.
 //!
 //! Every step is deterministic (fixed visiting order, ties broken by region ids).
 
@@ -115,6 +118,9 @@ pub struct MergeParams {
     pub background: Option<Logistic>,
     /// A region whose background probability is above this gets label 0.
     pub background_threshold: f32,
+    /// Paper showing through a stroke (dry-brush gaps, thin bristle streaks) leaves the
+    /// stroke: see [`paper_gaps`]. Only when some background was found.
+    pub gaps: bool,
 }
 
 impl Default for MergeParams {
@@ -126,6 +132,7 @@ impl Default for MergeParams {
             min_share: 0.0003,
             background: Some(default_background()),
             background_threshold: 0.5,
+            gaps: true,
         }
     }
 }
@@ -784,6 +791,67 @@ pub fn merge_greedy(
     Ok(merges)
 }
 
+/// Training samples for the merge affinity from one painting with known strokes: greedy
+/// merging as [`merge_greedy`] does it (most affine pair first by `affinity`), except that a
+/// pair is merged only when `truth` says its two regions are parts of one stroke (an oracle
+/// on the current model's trajectory, so that the samples look like the pairs the model
+/// meets, merged regions included). Every pair taken from the queue while its affinity is at
+/// least `floor` is a sample `(features, same stroke)`. `truth(r)` names the true stroke of
+/// original region `r` (0 = background; two background pieces count as one stroke). Leaves
+/// `rag` oracle-merged.
+///
+/// # Errors
+/// [`SegmentError::Params`] for a model of the wrong size.
+pub fn oracle_pairs(
+    rag: &mut Rag,
+    affinity: &Logistic,
+    truth: &dyn Fn(u32) -> u32,
+    floor: f32,
+) -> Result<Vec<(Vec<f32>, bool)>, SegmentError> {
+    affinity.check("the merge affinity", PAIR_FEATURES.len())?;
+    let mut version = vec![0u32; rag.regs.len()];
+    let mut heap = BinaryHeap::new();
+    let push = |heap: &mut BinaryHeap<Cand>, rag: &Rag, version: &[u32], a: u32, b: u32| {
+        let (a, b) = key(a, b);
+        let p = affinity.prob(&rag.pair_features(a, b));
+        heap.push(Cand {
+            p: p.max(0.0).to_bits(),
+            a,
+            b,
+            stamp: (version[a as usize], version[b as usize]),
+        });
+    };
+    for a in rag.regions() {
+        for &b in rag.neighbours(a) {
+            if a < b {
+                push(&mut heap, rag, &version, a, b);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    while let Some(c) = heap.pop() {
+        if f32::from_bits(c.p) < floor {
+            break;
+        }
+        if !(rag.alive[c.a as usize] && rag.alive[c.b as usize])
+            || c.stamp != (version[c.a as usize], version[c.b as usize])
+        {
+            continue;
+        }
+        let same = truth(c.a) == truth(c.b);
+        out.push((rag.pair_features(c.a, c.b), same));
+        if same {
+            let m = rag.merge(c.a, c.b);
+            version[m as usize] += 1;
+            let ns = rag.neighbours(m).to_vec();
+            for n in ns {
+                push(&mut heap, rag, &version, m, n);
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// Merges the trapped-ball regions of `labels` into strokes and removes the background (see
 /// the [module documentation](self)). Returns the new label map: stroke regions numbered
 /// `1..=n` in raster order of their first pixel, 0 on the background.
@@ -824,8 +892,100 @@ pub fn merge_regions(
             .collect(),
         None => vec![false; rag.regs.len()],
     };
-    let merged = rag.relabel(labels, &|r| background[r as usize]);
+    let mut merged = rag.relabel(labels, &|r| background[r as usize]);
+    if p.gaps {
+        paper_gaps(painting, &mut merged);
+    }
     Ok(renumber_keep_zero(&merged))
+}
+
+/// Removes from the strokes of `labels` the pixels where the paper shows through them.
+///
+/// Over paper, a stroke of colour `K` and opacity `α` gives `C = α K + (1 − α) B` (linear
+/// light), `B` the paper. With `B` estimated at every pixel as the mean colour of the
+/// background (label 0) within an eighth of the painting's size, and `K − B` as a stroke's
+/// most saturated offset (the mean of `C − B` over its 10 % of pixels farthest from the
+/// paper), each stroke pixel's opacity is `t = (C − B)·(K − B) / |K − B|²`; pixels with
+/// `t < 0.5` — dry-brush gaps, faint bristle streaks, the thin end of a stroke — get label 0.
+/// Strokes whose colour is within 0.05 (linear RGB) of the paper's are left alone, as is
+/// everything when there is no background.
+pub fn paper_gaps(painting: &Image, labels: &mut [u32]) {
+    let (w, h) = (painting.width(), painting.height());
+    let c = painting.channels();
+    let px = painting.as_slice();
+    let rgb = |i: usize| -> [f64; 3] {
+        let p = &px[i * c..];
+        let g = |k: usize| f64::from(if c >= 3 { p[k] } else { p[0] }).clamp(0.0, 1.0);
+        [g(0), g(1), g(2)]
+    };
+    let n = w * h;
+    if labels.len() != n || !labels.contains(&0) {
+        return;
+    }
+    // Integral images of the background's colour and count.
+    let (iw, ih) = (w + 1, h + 1);
+    let mut sum = vec![[0.0f64; 4]; iw * ih];
+    for y in 0..h {
+        let mut row = [0.0f64; 4];
+        for x in 0..w {
+            let i = y * w + x;
+            if labels[i] == 0 {
+                let v = rgb(i);
+                row[0] += v[0];
+                row[1] += v[1];
+                row[2] += v[2];
+                row[3] += 1.0;
+            }
+            let up = sum[y * iw + x + 1];
+            sum[(y + 1) * iw + x + 1] = [up[0] + row[0], up[1] + row[1], up[2] + row[2], up[3] + row[3]];
+        }
+    }
+    let total = sum[h * iw + w];
+    let global = [total[0] / total[3], total[1] / total[3], total[2] / total[3]];
+    let r = (w.max(h) / 8).max(4);
+    let paper = |i: usize| -> [f64; 3] {
+        let (x, y) = (i % w, i / w);
+        let (x0, y0, x1, y1) = (x.saturating_sub(r), y.saturating_sub(r), (x + r + 1).min(w), (y + r + 1).min(h));
+        let at = |xx: usize, yy: usize| sum[yy * iw + xx];
+        let (a, b, cc, d) = (at(x1, y1), at(x0, y1), at(x1, y0), at(x0, y0));
+        let s: Vec<f64> = (0..4).map(|k| a[k] - b[k] - cc[k] + d[k]).collect();
+        if s[3] < 1.0 {
+            global
+        } else {
+            [s[0] / s[3], s[1] / s[3], s[2] / s[3]]
+        }
+    };
+    let max = labels.iter().copied().max().unwrap_or(0) as usize;
+    let mut members: Vec<Vec<(usize, [f64; 3])>> = vec![Vec::new(); max + 1];
+    for i in 0..n {
+        let l = labels[i] as usize;
+        if l != 0 {
+            let (v, b) = (rgb(i), paper(i));
+            members[l].push((i, [v[0] - b[0], v[1] - b[1], v[2] - b[2]]));
+        }
+    }
+    for m in members.iter().filter(|m| !m.is_empty()) {
+        let mut d: Vec<f64> = m.iter().map(|(_, o)| o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).collect();
+        d.sort_by(f64::total_cmp);
+        let cut = d[(d.len() * 9) / 10];
+        let far: Vec<&[f64; 3]> = m
+            .iter()
+            .map(|(_, o)| o)
+            .filter(|o| o[0] * o[0] + o[1] * o[1] + o[2] * o[2] >= cut)
+            .collect();
+        let k = far.len().max(1) as f64;
+        let v = [0, 1, 2].map(|j| far.iter().map(|o| o[j]).sum::<f64>() / k);
+        let vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        if vv < 0.05 * 0.05 {
+            continue;
+        }
+        for (i, o) in m {
+            let t = (o[0] * v[0] + o[1] * v[1] + o[2] * v[2]) / vv;
+            if t < 0.5 {
+                labels[*i] = 0;
+            }
+        }
+    }
 }
 
 /// Renumbers nonzero labels `1..=n` in raster order of first appearance; 0 stays 0.
@@ -1025,6 +1185,7 @@ mod tests {
             min_share: 0.0,
             background: None,
             background_threshold: 0.5,
+            gaps: false,
         };
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[0], out[13]);
@@ -1096,6 +1257,7 @@ mod tests {
                 weights,
             }),
             background_threshold: 0.5,
+            gaps: false,
         };
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[0], 0);
@@ -1113,6 +1275,7 @@ mod tests {
             min_share: 0.01,
             background: None,
             background_threshold: 0.5,
+            gaps: false,
         };
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[5 * 30 + 20], out[5 * 30 + 21]);
@@ -1132,6 +1295,7 @@ mod tests {
             min_share: 0.0,
             background: None,
             background_threshold: 0.5,
+            gaps: false,
         };
         assert!(merge_regions(&painting, &edges, &labels, &p).is_err());
         let p = MergeParams {

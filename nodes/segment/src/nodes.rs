@@ -133,6 +133,11 @@ pub struct MergeNodeParams {
     pub background_model: Logistic,
     /// A region whose background probability is above this is background.
     pub background_threshold: f32,
+    /// Take out of each stroke the pixels where the paper shows through it (dry-brush gaps,
+    /// faint bristle streaks): with the paper's colour `B` estimated from the background
+    /// around and the stroke's colour `K`, pixels less than halfway from `B` to `K` (opacity
+    /// under 0.5 in `C = α K + (1 − α) B`) are no longer the stroke's. Needs `background`.
+    pub gaps: bool,
 }
 
 impl Default for MergeNodeParams {
@@ -149,6 +154,7 @@ impl Default for MergeNodeParams {
                 .background
                 .unwrap_or_else(crate::merge::default_background),
             background_threshold: p.background_threshold,
+            gaps: p.gaps,
         }
     }
 }
@@ -168,6 +174,7 @@ impl MergeNodeParams {
             min_share: if self.merge { self.min_share } else { 0.0 },
             background: self.background.then(|| self.background_model.clone()),
             background_threshold: self.background_threshold,
+            gaps: self.gaps && self.background,
         }
     }
 }

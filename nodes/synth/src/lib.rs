@@ -49,7 +49,7 @@ pub use sample::{
 };
 pub use scenes::Scenes;
 pub use texture::TextureParams;
-pub use truth::HARD_ALPHA;
+pub use truth::{HARD_ALPHA, edges as edge_map};
 
 use relievo_nodes_image::io::ImageIoError;
 

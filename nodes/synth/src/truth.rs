@@ -145,7 +145,7 @@ pub(crate) fn marked_strokes(
 /// (another stroke or no stroke), else 0. These are the boundaries of the strokes' visible
 /// hard masks: a boundary covered by a later stroke is gone from the label map, which is the
 /// "remove the overlapped edge on E" of line 13. The image border is not an edge.
-pub(crate) fn edges(labels: &[u32], w: usize, h: usize) -> Vec<f32> {
+pub fn edges(labels: &[u32], w: usize, h: usize) -> Vec<f32> {
     let mut e = vec![0.0f32; w * h];
     for y in 0..h {
         for x in 0..w {
