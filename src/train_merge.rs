@@ -26,7 +26,7 @@ use relievo_nodes_edgenet::EdgeNet;
 use relievo_nodes_edgenet::data::{shape_labels, shape_radius};
 use relievo_nodes_image::io::{ChannelMode, DecodeOptions, load};
 use relievo_nodes_metrics::{Regions, evaluate_with};
-use relievo_nodes_segment::merge::{default_affinity, default_background};
+use relievo_nodes_segment::merge::{initial_affinity, initial_background};
 use relievo_nodes_segment::{
     Logistic, MergeParams, Rag, SoftParams, TrappedBallParams, edge_mask, fit_logistic,
     merge_regions, oracle_pairs, soft_segment, trapped_ball,
@@ -207,7 +207,7 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
     );
 
     // Rounds of on-trajectory sampling and refitting.
-    let mut affinity = default_affinity();
+    let mut affinity = initial_affinity();
     let mut pairs: Vec<(Vec<f32>, bool, f32)> = Vec::new();
     let mut regions: Vec<(Vec<f32>, bool, f32)> = Vec::new();
     for round in 0..a.rounds.max(1) {
@@ -250,7 +250,7 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
     let background = if regions.iter().any(|r| r.1) {
         fit_logistic(&regions, a.l2, 30).map_err(|e| e.to_string())?
     } else {
-        default_background()
+        initial_background()
     };
     eprintln!(
         "background: {} region samples ({} background), model {}",

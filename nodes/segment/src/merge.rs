@@ -127,7 +127,7 @@ impl Default for MergeParams {
     fn default() -> Self {
         MergeParams {
             affinity: default_affinity(),
-            threshold: 0.5,
+            threshold: 0.3,
             band: 3,
             min_share: 0.0003,
             background: Some(default_background()),
@@ -137,9 +137,11 @@ impl Default for MergeParams {
     }
 }
 
-/// The shipped merge affinity over [`PAIR_FEATURES`].
+/// The hand-set merge affinity over [`PAIR_FEATURES`] that `relievo train-merge` starts
+/// from (its first round of samples follows this model's merge order): merge across weak
+/// edges between regions of near colour.
 #[must_use]
-pub fn default_affinity() -> Logistic {
+pub fn initial_affinity() -> Logistic {
     Logistic {
         bias: 3.0,
         weights: vec![
@@ -148,9 +150,37 @@ pub fn default_affinity() -> Logistic {
     }
 }
 
-/// The shipped background model over [`REGION_FEATURES`].
+/// The shipped merge affinity over [`PAIR_FEATURES`]: fitted by `relievo train-merge` on
+/// training paintings that are not the stroke benchmark's (`bench/dstroke_train_data.sh`:
+/// calligraphy of other characters, painted scenes and Algorithm 2 samples of other seeds;
+/// recipe and figures in `nodes/segment/README.md`).
+#[must_use]
+pub fn default_affinity() -> Logistic {
+    Logistic {
+        bias: -2.3917,
+        weights: vec![
+            -2.7851, 0.5765, -0.2469, -0.8481, -0.8274, 1.5729, -2.5962, 0.3722, 1.8519, 1.4531,
+            -6.4559, -3.5760, 2.2754,
+        ],
+    }
+}
+
+/// The shipped background model over [`REGION_FEATURES`], fitted with [`default_affinity`]
+/// by `relievo train-merge` (see there).
 #[must_use]
 pub fn default_background() -> Logistic {
+    Logistic {
+        bias: 21.2725,
+        weights: vec![
+            -56.4579, -9.1851, 3.0106, -1.6390, 3.6228, 2.0779, 0.3782, 4.6843, 38.6048,
+        ],
+    }
+}
+
+/// The hand-set background model `relievo train-merge`'s first round started from (kept
+/// for reference and tests: light, unsaturated regions holding much of the frame).
+#[must_use]
+pub fn initial_background() -> Logistic {
     Logistic {
         bias: -8.0,
         weights: vec![4.0, -10.0, 0.0, -5.0, 8.0, 0.0, -2.0, 0.0, 0.0],
@@ -865,11 +895,11 @@ pub fn merge_regions(
     labels: &[u32],
     p: &MergeParams,
 ) -> Result<Vec<u32>, SegmentError> {
-    if !(p.threshold.is_finite() && (0.0..=1.0).contains(&p.background_threshold))
+    if p.threshold.is_nan() || !(0.0..=1.0).contains(&p.background_threshold)
         || !(0.0..1.0).contains(&p.min_share)
     {
         return Err(SegmentError::Params(format!(
-            "threshold {} must be finite, background_threshold {} and min_share {} in [0, 1]",
+            "threshold {} must be a number (above 1: no merging), background_threshold {} and min_share {} in [0, 1]",
             p.threshold, p.background_threshold, p.min_share
         )));
     }
