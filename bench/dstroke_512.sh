@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # DStroke at 512 px: a synthetic 512² painting of up to 300 strokes through graphs/dstroke.ron
-# (cold cache); prints each node's time. Target: edges.predict + segment.trapped_ball +
-# segment.soft_guided under 2 s on 2 cores.
+# (cold cache); prints each node's time. Target: the whole DStroke graph (edges.predict,
+# segment.trapped_ball, segment.merge, segment.soft_guided, the saves) under 2 s per 512 px
+# painting on 2 cores.
 # Usage: bash bench/dstroke_512.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,7 +21,8 @@ for i in 1 2 3; do
         --set "painting.path=\"$PWD/$out/truth/00000/painting.png\"" \
         --set "save_strokes.dir=\"$PWD/$out/strokes\"" \
         --set "save_edges.path=\"$PWD/$out/edges.png\"" \
-        --set "save_regions.path=\"$PWD/$out/regions.png\"" 2>&1 |
+        --set "save_regions.path=\"$PWD/$out/regions.png\"" \
+        --set "save_merged.path=\"$PWD/$out/merged.png\"" 2>&1 |
         grep -E 'edges\.predict|segment\.|^run:'
 done
 $bin eval "$out/strokes" "$out/truth/00000" | tail -2

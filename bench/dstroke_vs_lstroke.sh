@@ -1,6 +1,10 @@
 #!/usr/bin/env bash
-# DStroke against LStroke on held-out synthetic paintings (thesis Table 5.2's comparison, on
-# ground truth from Algorithm 2 instead of hand-marked strokes).
+# DStroke against LStroke (thesis Table 5.2's comparison), two ways:
+#  1. the stroke benchmark (`relievo bench-strokes`: calligraphy and painted sets with exact
+#     amodal per-stroke truth), DStroke, LStroke and the naive floor (graphs/baseline.ron)
+#     side by side, at 256 and 512 px (BENCH_COUNT samples per set, default 8; `full` for
+#     40/40/30/30);
+#  2. held-out synthetic paintings with ground truth from Algorithm 2:
 #
 # Two sets, both from seeds never used for training (the shipped edge net was trained on seed 1):
 #   default: `relievo synth --seed 100` (the bundled scenes and procedural ones);
@@ -9,12 +13,19 @@
 # Each painting runs through graphs/dstroke.ron and graphs/lstroke.ron (cold cache), and
 # `relievo eval` scores both against the truth; prints the mean metrics of each, and writes
 # contact sheets under out/bench_dstroke/.
-# Usage: bash bench/dstroke_vs_lstroke.sh [COUNT]   (default 8 per set)
+# Usage: BENCH_COUNT=8 bash bench/dstroke_vs_lstroke.sh [COUNT]   (default 8 per set)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 count=${1:-8}
 cargo build --release --quiet
 bin=./target/release/relievo
+bcount=${BENCH_COUNT:-8}
+if [ "$bcount" = full ]; then bsize=(--full); else bsize=(--count "$bcount"); fi
+for size in 256 512; do
+    echo "== stroke benchmark, $size px: DStroke, LStroke, naive floor"
+    $bin bench-strokes --graph graphs/dstroke.ron --graph graphs/lstroke.ron \
+        --graph graphs/baseline.ron "${bsize[@]}" --size "$size" -q | grep '^|'
+done
 out=out/bench_dstroke
 rm -rf "$out" && mkdir -p "$out"
 cache=$(mktemp -d)

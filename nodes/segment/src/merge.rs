@@ -127,7 +127,7 @@ impl Default for MergeParams {
     fn default() -> Self {
         MergeParams {
             affinity: default_affinity(),
-            threshold: 0.3,
+            threshold: 0.2,
             band: 3,
             min_share: 0.0003,
             background: Some(default_background()),
@@ -157,10 +157,10 @@ pub fn initial_affinity() -> Logistic {
 #[must_use]
 pub fn default_affinity() -> Logistic {
     Logistic {
-        bias: -2.3917,
+        bias: -5.0054,
         weights: vec![
-            -2.7851, 0.5765, -0.2469, -0.8481, -0.8274, 1.5729, -2.5962, 0.3722, 1.8519, 1.4531,
-            -6.4559, -3.5760, 2.2754,
+            -2.4951, 0.4992, -0.3030, -0.7646, -0.7124, 0.1527, -0.7898, 0.4327, 0.6606, 2.0293,
+            -9.7622, -7.1250, 1.7072,
         ],
     }
 }
@@ -170,9 +170,9 @@ pub fn default_affinity() -> Logistic {
 #[must_use]
 pub fn default_background() -> Logistic {
     Logistic {
-        bias: 21.2725,
+        bias: 18.1669,
         weights: vec![
-            -56.4579, -9.1851, 3.0106, -1.6390, 3.6228, 2.0779, 0.3782, 4.6843, 38.6048,
+            -47.1754, -18.7893, 3.1010, -0.6833, 4.4463, -0.3814, 0.5756, 5.4304, 33.6268,
         ],
     }
 }
