@@ -59,3 +59,21 @@ $bin synth --kind calligraphy --hanzi "$hz" --seed 14 --size 512 --count "$(n 30
 $bin synth --kind painted --seed 12 --size 256 --count "$(n 800)" --out "$dir/train/painted_256" -q
 $bin synth --kind painted --seed 15 --size 512 --count "$(n 150)" --out "$dir/train/painted_512" -q
 echo "training data in $dir/train/*, validation in $dir/val/*"
+
+# The merge models of segment.merge (`relievo train-merge`): a balanced subset of the training
+# paintings (every 13th calligraphy sample at 256 px, every 10th at 512 px, painted samples
+# 0-123, every 10th Algorithm 2 sample), the threshold picked on the calligraphy and painted
+# validation samples. MERGE=1 runs it (about 4 CPU-minutes on 2 cores).
+if [ "${MERGE:-0}" = 1 ]; then
+    m="$dir/merge_train"
+    rm -rf "$m" "$dir/merge_val" && mkdir -p "$m/calligraphy" "$m/painted" "$m/algorithm2" "$dir/merge_val"
+    link() { ln -s "$(cd "$1" && pwd)" "$2"; }
+    for d in $(ls -d "$dir"/train/calligraphy_256/* | awk 'NR%13==0'); do link "$d" "$m/calligraphy/a$(basename "$d")"; done
+    for d in $(ls -d "$dir"/train/calligraphy_512/* | awk 'NR%10==0'); do link "$d" "$m/calligraphy/b$(basename "$d")"; done
+    for i in $(seq -f %05g 0 123); do link "$dir/train/painted_256/$i" "$m/painted/$i"; done
+    for d in $(ls -d "$dir"/train/algorithm2_256/* | awk 'NR%10==0'); do link "$d" "$m/algorithm2/$(basename "$d")"; done
+    link "$dir/val/calligraphy" "$dir/merge_val/calligraphy"
+    link "$dir/val/painted" "$dir/merge_val/painted"
+    $bin train-merge --data "$m" --val "$dir/merge_val" --limit 1000 \
+        --thresholds 0.2,0.3,0.4,0.5,0.6,0.7 --out "$dir/merge_models.ron"
+fi
