@@ -161,7 +161,9 @@ fn cmd_synth_benchlike(a: &SynthArgs) -> i32 {
         }
     };
     let r = pool.install(|| {
-        write_train_range(&a.out, kind, a.start..end, a.seed, a.size, &glyphs, &|| bar.inc(1))
+        write_train_range(&a.out, kind, a.start..end, a.seed, a.size, &glyphs, &|| {
+            bar.inc(1)
+        })
     });
     bar.finish_and_clear();
     match r {

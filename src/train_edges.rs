@@ -176,8 +176,9 @@ pub fn stroke_score(
         let labels = trapped_ball(&edge_mask(&edges, 0.5), w, h, &TrappedBallParams::default())
             .map_err(|e| e.to_string())?;
         let pred = hard_strokes(&t.painting, &labels).map_err(|e| e.to_string())?;
-        let m = relievo_nodes_metrics::evaluate_with(&pred, t, relievo_nodes_metrics::Regions::Amodal)
-            .map_err(|e| e.to_string())?;
+        let m =
+            relievo_nodes_metrics::evaluate_with(&pred, t, relievo_nodes_metrics::Regions::Amodal)
+                .map_err(|e| e.to_string())?;
         miou += m.mean_iou;
         f1 += m.f1_at_05;
         n += 1;

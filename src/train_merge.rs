@@ -143,7 +143,10 @@ fn prepare(dir: &Path, root: &Path, net: &EdgeNet) -> Result<Prepared, String> {
         .strip_prefix(root)
         .ok()
         .and_then(|r| r.components().next())
-        .map_or_else(|| "all".to_string(), |c| c.as_os_str().to_string_lossy().into_owned());
+        .map_or_else(
+            || "all".to_string(),
+            |c| c.as_os_str().to_string_lossy().into_owned(),
+        );
     Ok(Prepared {
         kind,
         painting,
@@ -224,7 +227,11 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
                         .into_iter()
                         .map(|r| {
                             let area = rag.area(r);
-                            (rag.region_features(r), maj[r as usize] == 0, (1.0 + area).ln() as f32)
+                            (
+                                rag.region_features(r),
+                                maj[r as usize] == 0,
+                                (1.0 + area).ln() as f32,
+                            )
                         })
                         .collect()
                 } else {
@@ -265,7 +272,10 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
     kinds.dedup();
     println!("| threshold | {} | mean |", kinds.join(" | "));
     println!("|---|{}---|", "---|".repeat(kinds.len()));
-    let mut best = (f64::NEG_INFINITY, a.thresholds.first().copied().unwrap_or(0.5));
+    let mut best = (
+        f64::NEG_INFINITY,
+        a.thresholds.first().copied().unwrap_or(0.5),
+    );
     let score = |params: &MergeParams| -> Result<Vec<(String, f64, f64)>, String> {
         val.par_iter()
             .map(|p| {
@@ -273,7 +283,8 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
                     .map_err(|e| e.to_string())?;
                 let pred = soft_segment(&p.painting, &merged, &SoftParams::default())
                     .map_err(|e| e.to_string())?;
-                let m = evaluate_with(&pred, &p.truth, Regions::Amodal).map_err(|e| e.to_string())?;
+                let m =
+                    evaluate_with(&pred, &p.truth, Regions::Amodal).map_err(|e| e.to_string())?;
                 Ok((p.kind.clone(), m.mean_iou, m.f1_at_05))
             })
             .collect()

@@ -14,15 +14,36 @@ const BIN: &str = env!("CARGO_BIN_EXE_relievo");
 /// Floors (mIoU, F1@0.5) of `graphs/dstroke.ron` on samples 0 and 1 of each set at 256 px,
 /// a few points under what was measured (see `MEASURED`).
 const FLOORS: [(&str, f64, f64); 4] = [
-    ("calligraphy_distinct", MEASURED[0].0 - 0.04, MEASURED[0].1 - 0.05),
-    ("calligraphy_one_ink", MEASURED[1].0 - 0.04, MEASURED[1].1 - 0.05),
-    ("painted_distinct", MEASURED[2].0 - 0.04, MEASURED[2].1 - 0.04),
-    ("painted_similar", MEASURED[3].0 - 0.04, MEASURED[3].1 - 0.04),
+    (
+        "calligraphy_distinct",
+        MEASURED[0].0 - 0.04,
+        MEASURED[0].1 - 0.05,
+    ),
+    (
+        "calligraphy_one_ink",
+        MEASURED[1].0 - 0.04,
+        MEASURED[1].1 - 0.05,
+    ),
+    (
+        "painted_distinct",
+        MEASURED[2].0 - 0.04,
+        MEASURED[2].1 - 0.04,
+    ),
+    (
+        "painted_similar",
+        MEASURED[3].0 - 0.04,
+        MEASURED[3].1 - 0.04,
+    ),
 ];
 
 /// What `relievo bench-strokes --count 2 --graph graphs/dstroke.ron` printed (mIoU, F1@0.5),
 /// in the order of `FLOORS`.
-const MEASURED: [(f64, f64); 4] = [(0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)];
+const MEASURED: [(f64, f64); 4] = [
+    (0.848, 0.829),
+    (0.798, 0.788),
+    (0.443, 0.409),
+    (0.241, 0.183),
+];
 
 #[test]
 fn dstroke_scores_at_or_above_its_floors_on_the_small_stroke_benchmark() {

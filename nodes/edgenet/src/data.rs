@@ -111,9 +111,7 @@ pub fn load_glyphs(path: &Path) -> Result<Vec<Glyph>, EdgeNetError> {
             .map(|(i, l)| {
                 serde_json::from_str::<RawGlyph>(l.trim().trim_end_matches(','))
                     .map(|g| (i, g))
-                    .map_err(|e| {
-                        EdgeNetError::Config(format!("{}:{}: {e}", path.display(), i + 1))
-                    })
+                    .map_err(|e| EdgeNetError::Config(format!("{}:{}: {e}", path.display(), i + 1)))
             })
             .collect::<Result<_, _>>()?
     };
@@ -341,8 +339,7 @@ pub fn encode_train_sample(
     let labels = shape_labels(&truth, info.shape_radius);
     let edges = Image::from_vec(w, h, 1, relievo_nodes_synth::edge_map(&labels, w, h))
         .map_err(|e| EdgeNetError::Image(e.to_string()))?;
-    let mut files =
-        encode_folder(&truth).map_err(|e| EdgeNetError::Image(e.to_string()))?;
+    let mut files = encode_folder(&truth).map_err(|e| EdgeNetError::Image(e.to_string()))?;
     // The stroke folder's painting is 16-bit; the benchmark shows methods 8-bit paintings.
     let painting = encode_png(&truth.painting, &EncodeOptions::default())
         .map_err(|e| EdgeNetError::Image(e.to_string()))?;
@@ -406,7 +403,8 @@ fn write_one(
     let info_path = dir.join("sample.json");
     if let Ok(bytes) = std::fs::read(&info_path)
         && let Ok(old) = serde_json::from_slice::<TrainInfo>(&bytes)
-        && (old.format, old.kind, old.index, old.seed, old.size) == (FORMAT, kind, index, seed, size)
+        && (old.format, old.kind, old.index, old.seed, old.size)
+            == (FORMAT, kind, index, seed, size)
     {
         return Ok(false);
     }

@@ -324,7 +324,9 @@ impl Trainer {
             .cast_to_module_dtype();
         let g = self.g.clone();
         self.g = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| g.load_record(record)))
-            .map_err(|_| EdgeNetError::Weights("the weights do not fit the network sizes".into()))?;
+            .map_err(|_| {
+            EdgeNetError::Weights("the weights do not fit the network sizes".into())
+        })?;
         Ok(())
     }
 

@@ -895,7 +895,8 @@ pub fn merge_regions(
     labels: &[u32],
     p: &MergeParams,
 ) -> Result<Vec<u32>, SegmentError> {
-    if p.threshold.is_nan() || !(0.0..=1.0).contains(&p.background_threshold)
+    if p.threshold.is_nan()
+        || !(0.0..=1.0).contains(&p.background_threshold)
         || !(0.0..1.0).contains(&p.min_share)
     {
         return Err(SegmentError::Params(format!(
@@ -967,15 +968,29 @@ pub fn paper_gaps(painting: &Image, labels: &mut [u32]) {
                 row[3] += 1.0;
             }
             let up = sum[y * iw + x + 1];
-            sum[(y + 1) * iw + x + 1] = [up[0] + row[0], up[1] + row[1], up[2] + row[2], up[3] + row[3]];
+            sum[(y + 1) * iw + x + 1] = [
+                up[0] + row[0],
+                up[1] + row[1],
+                up[2] + row[2],
+                up[3] + row[3],
+            ];
         }
     }
     let total = sum[h * iw + w];
-    let global = [total[0] / total[3], total[1] / total[3], total[2] / total[3]];
+    let global = [
+        total[0] / total[3],
+        total[1] / total[3],
+        total[2] / total[3],
+    ];
     let r = (w.max(h) / 8).max(4);
     let paper = |i: usize| -> [f64; 3] {
         let (x, y) = (i % w, i / w);
-        let (x0, y0, x1, y1) = (x.saturating_sub(r), y.saturating_sub(r), (x + r + 1).min(w), (y + r + 1).min(h));
+        let (x0, y0, x1, y1) = (
+            x.saturating_sub(r),
+            y.saturating_sub(r),
+            (x + r + 1).min(w),
+            (y + r + 1).min(h),
+        );
         let at = |xx: usize, yy: usize| sum[yy * iw + xx];
         let (a, b, cc, d) = (at(x1, y1), at(x0, y1), at(x1, y0), at(x0, y0));
         let s: Vec<f64> = (0..4).map(|k| a[k] - b[k] - cc[k] + d[k]).collect();
@@ -995,7 +1010,10 @@ pub fn paper_gaps(painting: &Image, labels: &mut [u32]) {
         }
     }
     for m in members.iter().filter(|m| !m.is_empty()) {
-        let mut d: Vec<f64> = m.iter().map(|(_, o)| o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).collect();
+        let mut d: Vec<f64> = m
+            .iter()
+            .map(|(_, o)| o[0] * o[0] + o[1] * o[1] + o[2] * o[2])
+            .collect();
         d.sort_by(f64::total_cmp);
         let cut = d[(d.len() * 9) / 10];
         let far: Vec<&[f64; 3]> = m
