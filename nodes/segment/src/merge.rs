@@ -403,9 +403,9 @@ impl Rag {
             }
             let r = &mut regs[l as usize];
             r.n += 1.0;
-            for k in 0..3 {
-                r.lab[k] += f64::from(q[k]);
-                r.lab2[k] += f64::from(q[k]) * f64::from(q[k]);
+            for (k, &v) in q.iter().enumerate() {
+                r.lab[k] += f64::from(v);
+                r.lab2[k] += f64::from(v) * f64::from(v);
             }
             let [tx, ty] = tang[i].map(f64::from);
             let m2 = f64::from(mag[i]).powi(2);
@@ -490,8 +490,8 @@ impl Rag {
                                 break;
                             }
                             let c = labs[q];
-                            for k in 0..3 {
-                                link.band[slot][k] += f64::from(c[k]);
+                            for (acc, &v) in link.band[slot].iter_mut().zip(c.iter()) {
+                                *acc += f64::from(v);
                             }
                             link.band[slot][3] += 1.0;
                         }
@@ -1002,8 +1002,8 @@ pub fn paper_gaps(painting: &Image, labels: &mut [u32]) {
     };
     let max = labels.iter().copied().max().unwrap_or(0) as usize;
     let mut members: Vec<Vec<(usize, [f64; 3])>> = vec![Vec::new(); max + 1];
-    for i in 0..n {
-        let l = labels[i] as usize;
+    for (i, &l) in labels.iter().enumerate() {
+        let l = l as usize;
         if l != 0 {
             let (v, b) = (rgb(i), paper(i));
             members[l].push((i, [v[0] - b[0], v[1] - b[1], v[2] - b[2]]));

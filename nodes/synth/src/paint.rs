@@ -332,6 +332,10 @@ pub(crate) struct Placement {
     pub stretch: f32,
 }
 
+/// What [`stamp_with`] paints: the box, the shape's opacity in it and, for a textured
+/// stroke, the opacity it paints with.
+pub(crate) type Stamped = ([usize; 4], Vec<f32>, Option<Vec<f32>>);
+
 /// [`stamp`] with a stretch along the template's axis and, for a textured stroke, the
 /// opacity it paints with (shape × [`StrokeTexture::factor`], quantised; same box).
 pub(crate) fn stamp_with(
@@ -340,7 +344,7 @@ pub(crate) fn stamp_with(
     texture: Option<&StrokeTexture>,
     w: usize,
     h: usize,
-) -> Option<([usize; 4], Vec<f32>, Option<Vec<f32>>)> {
+) -> Option<Stamped> {
     let Placement {
         cx,
         cy,

@@ -83,7 +83,7 @@ impl TextureParams {
         if self.knots < 2 || self.knots > 64 {
             return bad(format!("knots must be 2 to 64, not {}", self.knots));
         }
-        if !unit(self.bristles) || !(self.streak >= 1.0 && self.streak <= 100.0) {
+        if !(unit(self.bristles) && (1.0..=100.0).contains(&self.streak)) {
             return bad(format!(
                 "bristles must be in [0, 1] and streak in [1, 100], not {} and {}",
                 self.bristles, self.streak
@@ -118,7 +118,7 @@ impl StrokeTexture {
         let knots: Vec<f32> = (0..p.knots)
             .map(|_| rng.uniform(p.opacity[0], p.opacity[1]))
             .collect();
-        textured.then(|| StrokeTexture {
+        textured.then_some(StrokeTexture {
             knots,
             bristles: p.bristles,
             streak: p.streak,
