@@ -33,6 +33,7 @@ mod render;
 mod rng;
 mod sample;
 mod scenes;
+mod texture;
 mod truth;
 
 use std::path::{Path, PathBuf};
@@ -47,7 +48,8 @@ pub use sample::{
     sample_with, write_sample,
 };
 pub use scenes::Scenes;
-pub use truth::HARD_ALPHA;
+pub use texture::TextureParams;
+pub use truth::{HARD_ALPHA, edges as edge_map};
 
 use relievo_nodes_image::io::ImageIoError;
 
