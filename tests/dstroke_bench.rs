@@ -37,12 +37,14 @@ const FLOORS: [(&str, f64, f64); 4] = [
 ];
 
 /// What `relievo bench-strokes --count 2 --graph graphs/dstroke.ron` printed (mIoU, F1@0.5),
-/// in the order of `FLOORS`.
+/// in the order of `FLOORS`, on the FORMAT 3 sets (strokes blended in sRGB values). On the
+/// FORMAT 2 sets (linear-light blend) the same graph measured 0.848/0.829, 0.798/0.788,
+/// 0.443/0.409, 0.241/0.183; the sets changed, not the graph.
 const MEASURED: [(f64, f64); 4] = [
-    (0.848, 0.829),
-    (0.798, 0.788),
-    (0.443, 0.409),
-    (0.241, 0.183),
+    (0.850, 0.828),
+    (0.819, 0.854),
+    (0.398, 0.345),
+    (0.156, 0.109),
 ];
 
 #[test]
