@@ -65,20 +65,7 @@ fn small_benchmark_scores_the_baseline_and_reruns_from_cache() {
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("results_256.json")).unwrap()).unwrap();
     assert_eq!(json["regions"], "amodal");
-    for (set, miou, f1) in BASELINE_FLOORS {
-        let row = json["summary"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["set"] == set && r["graph"] == "baseline")
-            .unwrap_or_else(|| panic!("no row for {set}"));
-        let (m, f) = (row["miou"].as_f64().unwrap(), row["f1"].as_f64().unwrap());
-        assert!(
-            m >= miou && f >= f1,
-            "{set}: mIoU {m:.3} (floor {miou}), F1 {f:.3} (floor {f1})"
-        );
-        assert_eq!(row["failed"], 0);
-    }
+    common::bench::assert_floors(&json, "baseline", &BASELINE_FLOORS, &stdout);
 
     // A second run builds no sample and recomputes no node: every sample folder and every
     // prediction keeps its bytes and times.

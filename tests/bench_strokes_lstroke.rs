@@ -5,8 +5,7 @@
 //! holds the baseline's floors and the benchmark's own behaviour.
 
 mod common;
-use common::repo;
-use std::process::Command;
+use common::bench;
 
 const BIN: &str = env!("CARGO_BIN_EXE_relievo");
 
@@ -23,45 +22,13 @@ const LSTROKE_FLOORS: [(&str, f64, f64); 3] = [
 #[test]
 fn lstroke_stays_above_its_floors_on_the_small_benchmark() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("bench");
-    let o = Command::new(BIN)
-        .args([
-            "bench-strokes",
-            "--count",
-            "2",
-            "--graph",
-            "graphs/lstroke.ron",
-            "-q",
-        ])
-        .arg("--out")
-        .arg(&out)
-        .arg("--cache")
-        .arg(tmp.path().join("cache"))
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(
-        o.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&o.stderr)
+    let (table, json) = bench::run_small(
+        BIN,
+        &["graphs/lstroke.ron"],
+        &tmp.path().join("bench"),
+        &tmp.path().join("cache"),
     );
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results_256.json")).unwrap()).unwrap();
-    let rows = json["summary"].as_array().unwrap();
-    let row = |set: &str| {
-        rows.iter()
-            .find(|r| r["set"] == set && r["graph"] == "lstroke")
-            .unwrap_or_else(|| panic!("no row for {set}"))
-    };
-    for (set, miou, f1) in LSTROKE_FLOORS {
-        let r = row(set);
-        let (m, f) = (r["miou"].as_f64().unwrap(), r["f1"].as_f64().unwrap());
-        assert!(
-            m >= miou && f >= f1,
-            "{set}: mIoU {m:.3} (floor {miou}), F1 {f:.3} (floor {f1})\n{stdout}"
-        );
-        assert_eq!(r["failed"], 0, "{set}");
-    }
-    assert_eq!(row("painted_similar")["failed"], 0);
+    bench::assert_floors(&json, "lstroke", &LSTROKE_FLOORS, &table);
+    // The similar-palette set has no floor, but it must run on every sample.
+    bench::assert_floors(&json, "lstroke", &[("painted_similar", 0.0, 0.0)], &table);
 }

@@ -6,8 +6,7 @@
 //! paintings (`relievo train-merge`, `nodes/segment/README.md`), never on these.
 
 mod common;
-use common::repo;
-use std::process::Command;
+use common::bench;
 
 const BIN: &str = env!("CARGO_BIN_EXE_relievo");
 
@@ -50,44 +49,12 @@ const MEASURED: [(f64, f64); 4] = [
 #[test]
 fn dstroke_scores_at_or_above_its_floors_on_the_small_stroke_benchmark() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("bench");
-    let o = Command::new(BIN)
-        .args([
-            "bench-strokes",
-            "--count",
-            "2",
-            "--graph",
-            "graphs/dstroke.ron",
-            "-q",
-        ])
-        .arg("--out")
-        .arg(&out)
-        .arg("--cache")
-        .arg(tmp.path().join("cache"))
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(
-        o.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&o.stderr)
+    let (table, json) = bench::run_small(
+        BIN,
+        &["graphs/dstroke.ron"],
+        &tmp.path().join("bench"),
+        &tmp.path().join("cache"),
     );
-    println!("{stdout}");
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results_256.json")).unwrap()).unwrap();
-    for (set, miou, f1) in FLOORS {
-        let row = json["summary"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["set"] == set && r["graph"] == "dstroke")
-            .unwrap_or_else(|| panic!("no row for {set}"));
-        let (m, f) = (row["miou"].as_f64().unwrap(), row["f1"].as_f64().unwrap());
-        assert!(
-            m >= miou && f >= f1,
-            "{set}: mIoU {m:.3} (floor {miou:.3}), F1 {f:.3} (floor {f1:.3})"
-        );
-        assert_eq!(row["failed"], 0);
-    }
+    println!("{table}");
+    bench::assert_floors(&json, "dstroke", &FLOORS, &table);
 }
