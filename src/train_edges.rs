@@ -113,7 +113,7 @@ pub fn edge_score(net: &EdgeNet, pairs: &[Pair]) -> Result<EdgeScore, String> {
                 let i = y * w + x;
                 if pred[i] {
                     n_p += 1;
-                    tp_p += u64::from(near(&truth, w, h, x, y));
+                    tp_p += u64::from(near(truth, w, h, x, y));
                 }
                 if truth[i] {
                     n_t += 1;

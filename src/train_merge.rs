@@ -79,6 +79,10 @@ struct Prepared {
     rag: Rag,
 }
 
+/// A training sample: features and whether the pair (or region) is a merge (background).
+type Sample = (Vec<f32>, bool);
+/// A training sample with its weight.
+type WeightedSample = (Vec<f32>, bool, f32);
 fn sample_dirs(dir: &Path) -> Result<Vec<PathBuf>, String> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_owned()];
@@ -110,7 +114,7 @@ fn prepare(dir: &Path, root: &Path, net: &EdgeNet) -> Result<Prepared, String> {
     };
     let srgb = DecodeOptions {
         linearize: false,
-        ..lin.clone()
+        ..lin
     };
     let pp = dir.join("painting.png");
     let painting = load(&pp, &lin).map_err(|e| e.to_string())?;
@@ -215,7 +219,7 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
     let mut regions: Vec<(Vec<f32>, bool, f32)> = Vec::new();
     for round in 0..a.rounds.max(1) {
         let last = round + 1 == a.rounds.max(1);
-        let got: Vec<(Vec<(Vec<f32>, bool)>, Vec<(Vec<f32>, bool, f32)>)> = train
+        let got: Vec<(Vec<Sample>, Vec<WeightedSample>)> = train
             .par_iter()
             .map(|p| {
                 let mut rag = p.rag.clone();

@@ -1,6 +1,6 @@
 //! DStroke on a small version of the stroke benchmark (`relievo bench-strokes`, samples 0 and
 //! 1 of each set at 256 px, scored as the hidden benchmark scores: amodal regions, opacity
-//! > 0.5), with `graphs/dstroke.ron` as shipped. Its figures must stay at or above floors a
+//! above 0.5), with `graphs/dstroke.ron` as shipped. Its figures must stay at or above floors a
 //! few points under what was measured, so a regression in the edge net, the segmentation,
 //! the merging or the background removal fails here. The merge models were fitted on other
 //! paintings (`relievo train-merge`, `nodes/segment/README.md`), never on these.
