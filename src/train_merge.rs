@@ -83,28 +83,10 @@ struct Prepared {
 type Sample = (Vec<f32>, bool);
 /// A training sample with its weight.
 type WeightedSample = (Vec<f32>, bool, f32);
+/// The stroke-set sample folders under `dir` (a painting and its true strokes' manifest).
 fn sample_dirs(dir: &Path) -> Result<Vec<PathBuf>, String> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_owned()];
-    while let Some(d) = stack.pop() {
-        if d.join("painting.png").is_file() && d.join("manifest.json").is_file() {
-            out.push(d);
-            continue;
-        }
-        let entries = std::fs::read_dir(&d).map_err(|e| format!("{}: {e}", d.display()))?;
-        for e in entries.filter_map(Result::ok) {
-            let p = e.path();
-            let hidden = p
-                .file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with('.'));
-            if p.is_dir() && !hidden {
-                stack.push(p);
-            }
-        }
-    }
-    out.sort();
-    Ok(out)
+    relievo_nodes_edgenet::train::sample_dirs_holding(dir, &["painting.png", "manifest.json"])
+        .map_err(|e| e.to_string())
 }
 
 fn prepare(dir: &Path, root: &Path, net: &EdgeNet) -> Result<Prepared, String> {

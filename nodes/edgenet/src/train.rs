@@ -486,10 +486,19 @@ pub fn load_pairs(dir: &Path) -> Result<Vec<Pair>, EdgeNetError> {
 /// # Errors
 /// [`EdgeNetError::Io`] when `dir` cannot be read.
 pub fn sample_dirs(dir: &Path) -> Result<Vec<PathBuf>, EdgeNetError> {
+    sample_dirs_holding(dir, &["painting.png", "edges.png"])
+}
+
+/// The folders under `dir` (any depth, hidden ones skipped) that hold every file of `files`,
+/// sorted by path; a matching folder is not searched further.
+///
+/// # Errors
+/// [`EdgeNetError::Io`] when a folder cannot be read.
+pub fn sample_dirs_holding(dir: &Path, files: &[&str]) -> Result<Vec<PathBuf>, EdgeNetError> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_owned()];
     while let Some(d) = stack.pop() {
-        if d.join("painting.png").is_file() && d.join("edges.png").is_file() {
+        if files.iter().all(|f| d.join(f).is_file()) {
             out.push(d);
             continue;
         }

@@ -43,6 +43,26 @@ pub fn gray(img: &Image) -> Image {
         .expect("same non-zero size as the input, one channel")
 }
 
+/// An image as RGB: grey replicated into the three channels, alpha dropped (not composited).
+/// A 3-channel image is returned as it is.
+#[must_use]
+pub fn to_rgb(img: &Image) -> Image {
+    let c = img.channels();
+    if c == 3 {
+        return img.clone();
+    }
+    let data: Vec<f32> = img
+        .as_slice()
+        .chunks_exact(c)
+        .flat_map(|p| match *p {
+            [g] | [g, _] => [g, g, g],
+            [r, g, b, _] => [r, g, b],
+            _ => [0.0; 3],
+        })
+        .collect();
+    Image::from_vec(img.width(), img.height(), 3, data).expect("same size, 3 channels")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,6 +3,7 @@
 //! Texture is defined in units of the painting's longer side (plus a per-pixel grain), so a
 //! background rendered at 256 and at 512 pixels is the same sheet.
 
+pub use relievo_nodes_image::gray::to_rgb;
 use relievo_nodes_image::srgb;
 use relievo_types::Image;
 
@@ -16,25 +17,6 @@ pub enum Ground {
     Paper,
     /// Primed canvas: a light warm ground with a fine weave.
     Canvas,
-}
-
-/// An image as RGB (grey replicated, alpha dropped).
-#[must_use]
-pub fn to_rgb(img: &Image) -> Image {
-    let c = img.channels();
-    if c == 3 {
-        return img.clone();
-    }
-    let data: Vec<f32> = img
-        .as_slice()
-        .chunks_exact(c)
-        .flat_map(|p| match *p {
-            [g] | [g, _] => [g, g, g],
-            [r, g, b, _] => [r, g, b],
-            _ => [0.0; 3],
-        })
-        .collect();
-    Image::from_vec(img.width(), img.height(), 3, data).expect("same size")
 }
 
 /// A `w`×`h` background of kind `ground`, a pure function of `seed` (linear RGB).

@@ -3,6 +3,7 @@
 //! procedural scenes (smooth random colour fields, gradients with blobs, wavy colour bands), so
 //! that no download is needed.
 
+pub(crate) use relievo_nodes_image::gray::to_rgb;
 use std::path::Path;
 
 use relievo_nodes_image::io::{self, ChannelMode, DecodeOptions};
@@ -45,24 +46,6 @@ impl Default for Scenes {
     fn default() -> Self {
         Scenes::procedural_only()
     }
-}
-
-/// An image as RGB: grey is replicated, alpha dropped (not composited).
-pub(crate) fn to_rgb(img: &Image) -> Image {
-    let c = img.channels();
-    if c == 3 {
-        return img.clone();
-    }
-    let data: Vec<f32> = img
-        .as_slice()
-        .chunks_exact(c)
-        .flat_map(|p| match *p {
-            [g] | [g, _] => [g, g, g],
-            [r, g, b, _] => [r, g, b],
-            _ => [0.0; 3],
-        })
-        .collect();
-    Image::from_vec(img.width(), img.height(), 3, data).expect("same size, 3 channels")
 }
 
 impl Scenes {
