@@ -36,6 +36,7 @@ pub fn registry() -> Registry {
     relievo_nodes_segment::register(&mut r);
     relievo_nodes_edgenet::register(&mut r);
     relievo_nodes_baseline::register(&mut r);
+    relievo_nodes_edit::register(&mut r);
     r
 }
 

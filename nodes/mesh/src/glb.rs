@@ -26,14 +26,15 @@ const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 const FLOAT: u32 = 5126;
 const UNSIGNED_INT: u32 = 5125;
 
-struct Bin {
+/// The binary chunk being written, with its buffer views.
+pub struct Bin {
     data: Vec<u8>,
     views: Vec<Json>,
 }
 
 impl Bin {
     /// Appends bytes as a new buffer view (4-byte aligned) and returns its index.
-    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+    pub fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
         while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
@@ -61,6 +62,19 @@ fn f32_bytes(v: impl IntoIterator<Item = f32>) -> Vec<u8> {
 /// [`MeshError::Invalid`] for an invalid mesh; [`MeshError::Encode`] when the atlas PNG cannot
 /// be encoded; [`MeshError::TooLarge`] past the format's 4 GiB.
 pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
+    write_glb_extended(mesh, |_, _| Ok(()))
+}
+
+/// [`write_glb`] with a hook: `extend` receives the finished JSON document (nodes, meshes,
+/// scene…) and the binary chunk, and may add to both (e.g. animations, parent nodes) before
+/// the file is assembled. Buffer views it adds come after the embedded atlas.
+///
+/// # Errors
+/// Those of [`write_glb`], and whatever `extend` returns.
+pub fn write_glb_extended(
+    mesh: &Mesh,
+    extend: impl FnOnce(&mut Json, &mut Bin) -> Result<(), MeshError>,
+) -> Result<Vec<u8>, MeshError> {
     mesh.validate()?;
     let mut bin = Bin {
         data: Vec::new(),
@@ -119,10 +133,7 @@ pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
     let png = encode_png(&mesh.atlas, &EncodeOptions::default())
         .map_err(|e| MeshError::Encode(e.to_string()))?;
     let vimg = bin.view(&png, None);
-    while !bin.data.len().is_multiple_of(4) {
-        bin.data.push(0);
-    }
-    let doc = json!({
+    let mut doc = json!({
         "asset": {"version": "2.0", "generator": "relievo mesh.save_glb"},
         "scene": 0,
         "scenes": [{"name": "relief", "nodes": (0..nodes.len()).collect::<Vec<_>>()}],
@@ -138,9 +149,13 @@ pub fn write_glb(mesh: &Mesh) -> Result<Vec<u8>, MeshError> {
         "samplers": [{"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}],
         "images": [{"bufferView": vimg, "mimeType": "image/png"}],
         "accessors": accessors,
-        "bufferViews": bin.views,
-        "buffers": [{"byteLength": bin.data.len()}],
     });
+    extend(&mut doc, &mut bin)?;
+    while !bin.data.len().is_multiple_of(4) {
+        bin.data.push(0);
+    }
+    doc["bufferViews"] = json!(bin.views);
+    doc["buffers"] = json!([{"byteLength": bin.data.len()}]);
     let mut js = serde_json::to_vec(&doc).map_err(|e| MeshError::Encode(e.to_string()))?;
     while !js.len().is_multiple_of(4) {
         js.push(b' ');
