@@ -75,9 +75,15 @@ pub struct SolveNodeParams {
     /// Opacity of every layer at the start of the coarsest level.
     #[schemars(range(min = 0, max = 1))]
     pub initial_alpha: f64,
-    /// Layer order: `Given` composites in the palette's order; `Search` tries swaps of two
-    /// layers above the background (which stays) scored by preview solves and keeps the order that
-    /// reconstructs the painting best (see `search_order`).
+    /// Layer order: `Given` (default) composites in the palette's order (`palette.hull`'s
+    /// `order`); `Search` tries swaps of two layers above the background (which stays) scored
+    /// by preview solves and keeps the order that reconstructs the painting best at preview
+    /// resolution (see `search_order`). `Search` pays for few colours and not for many
+    /// (`cargo run --release -p relievo-nodes-layers --example order_search`, Eq. 4.9 at 256 px,
+    /// full-resolution RMSE given → searched): with `Fixed(5)` it gains 1–3 % on Sunflowers,
+    /// Starry Night and Sakai's flowers for under a second; with the `Auto` palettes of 12
+    /// colours it takes 16–27 s on one core and ends worse on two of the three (Starry Night
+    /// 2.07 → 3.91), its preview scores not carrying over to the full solve.
     pub order: OrderChoice,
     /// Longer side of the preview solves that score the orders in `Search`.
     #[schemars(range(min = 1, max = MAX_PIXELS))]
@@ -88,9 +94,9 @@ pub struct SolveNodeParams {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub enum OrderChoice {
     /// The palette's order.
+    #[default]
     Given,
     /// Local search over swaps, scored at preview resolution.
-    #[default]
     Search,
 }
 
@@ -115,7 +121,7 @@ impl Default for SolveNodeParams {
             preview: s.preview,
             preview_side: s.preview_side,
             initial_alpha: s.initial_alpha,
-            order: OrderChoice::Search,
+            order: OrderChoice::Given,
             order_side: 48,
         }
     }
@@ -270,8 +276,8 @@ impl Node for Solve {
         method (projected L-BFGS, analytic gradients) on an image pyramid, each level starting \
         from the upsampled coarser solution. Defaults: Eq. 4.9. E_opaque carries Tan et al.'s \
         minus sign (it rewards transparent layers: sparse opacities). Colours are compared \
-        sRGB-encoded, as the palette is built. The layer order is searched by default (`order`). \
-        `preview` stops at a low resolution.";
+        sRGB-encoded, as the palette is built. The layers composite in the palette's order \
+        unless `order: Search`. `preview` stops at a low resolution.";
     type Params = SolveNodeParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>("image", "the painting (linear light; grey or colour)")
