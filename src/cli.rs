@@ -54,6 +54,17 @@ pub enum Command {
     /// runs graphs on them and prints valid / detection rate, mIoU and F1@0.5 per set and
     /// graph, with JSON, CSV and contact sheets in the out folder.
     BenchStrokes(crate::bench_strokes::BenchArgs),
+    /// Run a sweep file (graphs × inputs × parameter axes) over the shared cache: a frozen
+    /// manifest first, then every missing result, with results.csv / results.json.
+    Sweep(crate::sweep::SweepArgs),
+    /// Write a sweep's report: OUT/report/index.html (sortable table, SVG plots, an image
+    /// grid per point, links to run records), a static page that opens from disk.
+    Report(crate::sweep::ReportArgs),
+    /// List run records, show one, or diff two (parameters, inputs, node versions, outputs).
+    Runs(crate::runs::RunsArgs),
+    /// Run a run record's graph again with its overrides (on a fresh cache) and check every
+    /// output is byte-identical to the record's.
+    Rerun(crate::runs::RerunArgs),
     /// Inspect or trim the cache.
     Cache {
         /// What to do with the cache.
@@ -174,6 +185,10 @@ pub fn main_with(cli: Cli, registry: &Registry) -> i32 {
         Command::TrainEdges(a) => crate::train_edges::cmd_train_edges(&a),
         Command::TrainMerge(a) => crate::train_merge::cmd_train_merge(&a),
         Command::BenchStrokes(a) => crate::bench_strokes::cmd_bench_strokes(&a, registry),
+        Command::Sweep(a) => crate::sweep::cmd_sweep(&a, registry),
+        Command::Report(a) => crate::sweep::cmd_report(&a),
+        Command::Runs(a) => crate::runs::cmd_runs(&a),
+        Command::Rerun(a) => crate::runs::cmd_rerun(&a, registry),
         Command::Cache { command } => cmd_cache(command),
     }
 }
@@ -235,7 +250,7 @@ fn exec_options(a: &RunArgs, graph: &relievo_graph::Graph) -> Result<ExecOptions
 }
 
 /// `--jobs`, capped at the cores of this machine (with a warning).
-fn jobs(requested: usize) -> usize {
+pub(crate) fn jobs(requested: usize) -> usize {
     let (n, capped) = relievo_exec::effective_jobs(requested);
     if capped {
         eprintln!(

@@ -8,6 +8,8 @@ pub mod bench_strokes;
 pub mod cli;
 pub mod eval;
 mod render;
+pub mod runs;
+pub mod sweep;
 pub mod synth;
 pub mod train_edges;
 pub mod train_merge;

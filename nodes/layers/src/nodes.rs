@@ -461,7 +461,11 @@ impl Node for CoherentRmseNode {
                 "painting",
                 "the painting, to report each stack's reconstruction RMSE too",
             )
-            .output::<String>("table", "the Table 4.1 comparison as readable text");
+            .output::<String>("table", "the Table 4.1 comparison as readable text")
+            .output::<String>(
+                "report",
+                "the same figures as JSON: per-layer RMSE and their mean for `layers` (and `baseline`), reconstruction RMSE (0–255) when the painting is given",
+            );
     }
     fn run(params: &CoherentRmseParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let stack = io.input::<LayerStack>("layers")?;
@@ -497,6 +501,24 @@ impl Node for CoherentRmseNode {
         });
         let b = b.transpose()?;
         let (csv, mut table) = table_4_1(params, stack.len(), &a, b.as_ref());
+        // Means over the layers (background excluded), so sweeps can plot one figure per stack.
+        let mean = |s: &CoherentRmse| {
+            if s.per_layer.is_empty() {
+                0.0
+            } else {
+                s.per_layer.iter().sum::<f64>() / s.per_layer.len() as f64
+            }
+        };
+        let mut report = serde_json::json!({
+            "lines": a.lines,
+            "line_pixels": a.line_pixels,
+            "coherent_rmse": mean(&a),
+            "coherent_rmse_per_layer": a.per_layer,
+        });
+        if let Some(b) = &b {
+            report["baseline_coherent_rmse"] = serde_json::json!(mean(b));
+            report["baseline_coherent_rmse_per_layer"] = serde_json::json!(b.per_layer);
+        }
         if let Some(p) = io.optional_input::<Image>("painting")? {
             let px = srgb_pixels(p)?;
             let rmse = |s: &LayerStack| -> Result<f64, NodeError> {
@@ -534,7 +556,9 @@ impl Node for CoherentRmseNode {
                     &params.baseline_label
                 };
                 let _ = write!(table, ", {base} {:.3}", rmse(b)?);
+                report["baseline_reconstruction_rmse"] = serde_json::json!(rmse(b)?);
             }
+            report["reconstruction_rmse"] = serde_json::json!(rmse(stack)?);
             table.push('\n');
         }
         if !params.csv.is_empty() {
@@ -544,6 +568,10 @@ impl Node for CoherentRmseNode {
             io.write_file(&io.resolve(&params.table), table.as_bytes())?;
         }
         io.set("table", table);
+        io.set(
+            "report",
+            serde_json::to_string_pretty(&report).expect("report serialises"),
+        );
         Ok(())
     }
 }
