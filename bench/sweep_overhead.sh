@@ -4,7 +4,7 @@
 # computed nodes' own wall times. Overhead = (sweep wall − Σ node times) / Σ node times; it
 # covers expanding and type-checking 100 graphs, the manifest, cache keys and lookups, value
 # encoding and storing, run records, rows and results. The bar: under 5 %.
-# A second, fully cached run of the same sweep is timed too (nothing computed).
+# One worker (`--jobs 1`), so the node times add up to the time they took. A second, fully cached run of the same sweep is timed too (nothing computed).
 # Usage: bash bench/sweep_overhead.sh [PAINTING]   (default data/bench/sunflowers_256.png)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,7 +23,7 @@ Sweep(
 )
 RON
 echo "== cold cache, 100 points"
-"$bin" sweep "$tmp/overhead.ron" --out "$tmp/out" --cache "$tmp/cache" -q 2>&1 | grep -E '^sweep:'
+"$bin" sweep "$tmp/overhead.ron" --out "$tmp/out" --cache "$tmp/cache" --jobs 1 -q 2>&1 | grep -E '^sweep:'
 python3 - "$tmp/out/results.json" <<'PY'
 import json, sys
 rows = json.load(open(sys.argv[1]))["rows"]
@@ -33,4 +33,4 @@ print(f"rows {len(rows)}: sum of node times {node/1e3:.3f} s, sum of run walls {
       f"(executor overhead {100*(wall-node)/node:.2f} %)")
 PY
 echo "== the same sweep again (everything cached)"
-"$bin" sweep "$tmp/overhead.ron" --out "$tmp/out" --cache "$tmp/cache" -q 2>&1 | grep -E '^sweep:'
+"$bin" sweep "$tmp/overhead.ron" --out "$tmp/out" --cache "$tmp/cache" --jobs 1 -q 2>&1 | grep -E '^sweep:'

@@ -74,7 +74,10 @@ fn records(dirs: &[PathBuf]) -> Vec<PathBuf> {
         if let Ok(rd) = std::fs::read_dir(&d) {
             for e in rd.flatten() {
                 let p = e.path();
-                let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let name = p
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
                 if p.extension().is_some_and(|x| x == "json") && !name.starts_with('.') {
                     out.push(p);
                 }
@@ -93,21 +96,32 @@ fn find(id: &str, dirs: &[PathBuf]) -> Result<PathBuf, String> {
     let all = records(dirs);
     let hits: Vec<&PathBuf> = all
         .iter()
-        .filter(|r| r.file_stem().is_some_and(|s| s.to_string_lossy().starts_with(id)))
+        .filter(|r| {
+            r.file_stem()
+                .is_some_and(|s| s.to_string_lossy().starts_with(id))
+        })
         .collect();
     match hits.as_slice() {
         [one] => Ok((*one).clone()),
         [] => Err(format!(
             "no run record `{id}` in {} (see `relievo runs`)",
-            record_dirs(dirs).iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+            record_dirs(dirs)
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         )),
-        many => Err(format!("`{id}` matches {} records: give more of the id", many.len())),
+        many => Err(format!(
+            "`{id}` matches {} records: give more of the id",
+            many.len()
+        )),
     }
 }
 
 fn read(path: &Path) -> Result<Json, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let v: Json = serde_json::from_slice(&bytes).map_err(|e| format!("{}: not a run record: {e}", path.display()))?;
+    let v: Json = serde_json::from_slice(&bytes)
+        .map_err(|e| format!("{}: not a run record: {e}", path.display()))?;
     if v.get("nodes").and_then(Json::as_array).is_none() {
         return Err(format!("{}: not a run record (no `nodes`)", path.display()));
     }
@@ -115,20 +129,34 @@ fn read(path: &Path) -> Result<Json, String> {
 }
 
 fn id_of(p: &Path) -> String {
-    p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    p.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 fn count(rec: &Json, status: &str) -> usize {
-    rec["nodes"].as_array().map_or(0, |n| n.iter().filter(|n| n["status"] == status).count())
+    rec["nodes"]
+        .as_array()
+        .map_or(0, |n| n.iter().filter(|n| n["status"] == status).count())
 }
 
 fn list(dirs: &[PathBuf]) -> i32 {
     let all = records(dirs);
     if all.is_empty() {
-        println!("no run records (looked in {})", record_dirs(dirs).iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", "));
+        println!(
+            "no run records (looked in {})",
+            record_dirs(dirs)
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         return 0;
     }
-    println!("{:<36} {:>9} {:>8} {:>6} {:>6}  graph", "id", "wall s", "computed", "cached", "failed");
+    println!(
+        "{:<36} {:>9} {:>8} {:>6} {:>6}  graph",
+        "id", "wall s", "computed", "cached", "failed"
+    );
     for p in &all {
         match read(p) {
             Ok(r) => println!(
@@ -139,7 +167,10 @@ fn list(dirs: &[PathBuf]) -> i32 {
                 count(&r, "cached"),
                 count(&r, "failed"),
                 r["graph"].as_str().unwrap_or("?"),
-                r["overrides"].as_array().filter(|o| !o.is_empty()).map_or(String::new(), |o| format!(" ({} overrides)", o.len()))
+                r["overrides"]
+                    .as_array()
+                    .filter(|o| !o.is_empty())
+                    .map_or(String::new(), |o| format!(" ({} overrides)", o.len()))
             ),
             Err(e) => println!("{:<36} unreadable: {e}", id_of(p)),
         }
@@ -150,17 +181,31 @@ fn list(dirs: &[PathBuf]) -> i32 {
 fn show(path: &Path) -> Result<(), String> {
     let r = read(path)?;
     println!("record   {}", path.display());
-    println!("graph    {} (hash {})", r["graph"].as_str().unwrap_or("?"), r["graph_hash"].as_str().unwrap_or("?"));
+    println!(
+        "graph    {} (hash {})",
+        r["graph"].as_str().unwrap_or("?"),
+        r["graph_hash"].as_str().unwrap_or("?")
+    );
     println!(
         "relievo  {} {}",
         r["relievo_version"].as_str().unwrap_or("?"),
-        r["git_commit"].as_str().map_or(String::new(), |c| format!("(commit {c})"))
+        r["git_commit"]
+            .as_str()
+            .map_or(String::new(), |c| format!("(commit {c})"))
     );
-    println!("started  {:.3} (unix s), {} jobs, {:.3} s", r["started_unix"].as_f64().unwrap_or(0.0), r["jobs"], r["wall_ms"].as_f64().unwrap_or(0.0) / 1e3);
+    println!(
+        "started  {:.3} (unix s), {} jobs, {:.3} s",
+        r["started_unix"].as_f64().unwrap_or(0.0),
+        r["jobs"],
+        r["wall_ms"].as_f64().unwrap_or(0.0) / 1e3
+    );
     for o in r["overrides"].as_array().into_iter().flatten() {
         println!("--set    {}", o.as_str().unwrap_or("?"));
     }
-    println!("\n{:<20} {:<22} {:<10} {:>10}  key / outputs", "node", "kind", "status", "ms");
+    println!(
+        "\n{:<20} {:<22} {:<10} {:>10}  key / outputs",
+        "node", "kind", "status", "ms"
+    );
     for n in r["nodes"].as_array().into_iter().flatten() {
         println!(
             "{:<20} {:<22} {:<10} {:>10.1}  {}",
@@ -201,7 +246,12 @@ pub fn diff_records(a: &Json, b: &Json) -> Vec<String> {
         }
     }
     let ov = |r: &Json| -> Vec<String> {
-        r["overrides"].as_array().into_iter().flatten().filter_map(|o| o.as_str().map(String::from)).collect()
+        r["overrides"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|o| o.as_str().map(String::from))
+            .collect()
     };
     let (oa, ob) = (ov(a), ov(b));
     for o in oa.iter().filter(|o| !ob.contains(o)) {
@@ -220,7 +270,10 @@ pub fn diff_records(a: &Json, b: &Json) -> Vec<String> {
     for (id, x) in &na {
         let Some(y) = nb.get(id) else { continue };
         if x["kind"] != y["kind"] || x["version"] != y["version"] {
-            out.push(format!("node `{id}`: {} v{} → {} v{}", x["kind"], x["version"], y["kind"], y["version"]));
+            out.push(format!(
+                "node `{id}`: {} v{} → {} v{}",
+                x["kind"], x["version"], y["kind"], y["version"]
+            ));
         }
         if let (Some(pa), Some(pb)) = (x["params"].as_object(), y["params"].as_object()) {
             for (k, va) in pa {
@@ -231,7 +284,10 @@ pub fn diff_records(a: &Json, b: &Json) -> Vec<String> {
             }
         }
         if x["status"] != y["status"] {
-            out.push(format!("node `{id}`: status {} → {}", x["status"], y["status"]));
+            out.push(format!(
+                "node `{id}`: status {} → {}",
+                x["status"], y["status"]
+            ));
         }
         if let (Some(oa), Some(ob)) = (x["outputs"].as_object(), y["outputs"].as_object()) {
             for (port, ha) in oa {
@@ -251,7 +307,8 @@ pub fn diff_records(a: &Json, b: &Json) -> Vec<String> {
 }
 
 fn short(h: &Json) -> String {
-    h.as_str().map_or_else(|| h.to_string(), |s| s[..s.len().min(12)].to_string())
+    h.as_str()
+        .map_or_else(|| h.to_string(), |s| s[..s.len().min(12)].to_string())
 }
 
 /// Runs `runs`; returns the exit code (0 ok; for `diff`, 1 when the records differ; 2 bad input).
@@ -295,7 +352,10 @@ pub fn cmd_rerun(a: &RerunArgs, registry: &Registry) -> i32 {
             .map(|o| o.as_str().unwrap_or("").parse::<Override>())
             .collect::<Result<_, _>>()?;
         let g = load(&graph, registry, &overrides).map_err(|errs| {
-            errs.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n")
+            errs.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("\n")
         })?;
         if rec["graph_hash"].as_str() != Some(g.source_hash.to_hex().as_str()) {
             return Err(format!(
@@ -310,7 +370,11 @@ pub fn cmd_rerun(a: &RerunArgs, registry: &Registry) -> i32 {
             .nodes
             .iter()
             .enumerate()
-            .filter(|(_, n)| recorded.get(&n.id).is_some_and(|r| r["status"] == "computed" || r["status"] == "cached"))
+            .filter(|(_, n)| {
+                recorded
+                    .get(&n.id)
+                    .is_some_and(|r| r["status"] == "computed" || r["status"] == "cached")
+            })
             .map(|(i, _)| i)
             .collect();
         let fresh;
@@ -321,7 +385,8 @@ pub fn cmd_rerun(a: &RerunArgs, registry: &Registry) -> i32 {
                 fresh.0.clone()
             }
         };
-        let store = Store::open(&cache).map_err(|e| format!("cannot open the cache at {}: {e}", cache.display()))?;
+        let store = Store::open(&cache)
+            .map_err(|e| format!("cannot open the cache at {}: {e}", cache.display()))?;
         let opts = ExecOptions {
             jobs: crate::cli::jobs(a.jobs),
             runs_dir: path.parent().map(Path::to_path_buf),
@@ -333,7 +398,9 @@ pub fn cmd_rerun(a: &RerunArgs, registry: &Registry) -> i32 {
         let report = execute(&g, &store, &opts, &SilentReporter);
         let (mut same, mut differ) = (0usize, 0usize);
         for n in &report.nodes {
-            let Some(r) = recorded.get(&n.id) else { continue };
+            let Some(r) = recorded.get(&n.id) else {
+                continue;
+            };
             if n.status == Status::NotRequested {
                 continue;
             }
@@ -348,7 +415,12 @@ pub fn cmd_rerun(a: &RerunArgs, registry: &Registry) -> i32 {
                     same += 1;
                 } else {
                     differ += 1;
-                    println!("differs {}.{port}: {} now {}", n.id, want.unwrap_or("(none)"), h.to_hex());
+                    println!(
+                        "differs {}.{port}: {} now {}",
+                        n.id,
+                        want.unwrap_or("(none)"),
+                        h.to_hex()
+                    );
                 }
             }
         }
@@ -356,7 +428,10 @@ pub fn cmd_rerun(a: &RerunArgs, registry: &Registry) -> i32 {
             "rerun of {}: {} nodes computed, {same} outputs identical to the record, {differ} differ{}",
             id_of(&path),
             report.computed().len(),
-            report.record_path.as_ref().map_or(String::new(), |p| format!(" (new record {})", id_of(p)))
+            report
+                .record_path
+                .as_ref()
+                .map_or(String::new(), |p| format!(" (new record {})", id_of(p)))
         );
         Ok(i32::from(differ > 0))
     };

@@ -64,7 +64,10 @@ pub struct SweepArgs {
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let bad = || format!("`{s}`: expected I/N with 0 <= I < N, e.g. 0/4");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
     if n == 0 || i >= n {
         return Err(bad());
     }
@@ -109,7 +112,10 @@ fn prepare(p: &Prepare) -> Result<(), String> {
             };
             let n = build_sets(&cfg, &Quiet)?;
             if n > 0 {
-                eprintln!("prepare: built {n} stroke benchmark samples in {}", dir.display());
+                eprintln!(
+                    "prepare: built {n} stroke benchmark samples in {}",
+                    dir.display()
+                );
             }
             Ok(())
         }
@@ -159,17 +165,32 @@ fn print_manifest(m: &Manifest) {
         let params: Vec<String> = r.params.iter().map(|(k, v)| format!("{k}={v}")).collect();
         println!("{:<44} {}", r.id, params.join(" "));
     }
-    let graphs = m.runs.iter().map(|r| &r.graph).collect::<std::collections::BTreeSet<_>>().len();
-    let inputs = m.runs.iter().map(|r| &r.input).collect::<std::collections::BTreeSet<_>>().len();
+    let graphs = m
+        .runs
+        .iter()
+        .map(|r| &r.graph)
+        .collect::<std::collections::BTreeSet<_>>()
+        .len();
+    let inputs = m
+        .runs
+        .iter()
+        .map(|r| &r.input)
+        .collect::<std::collections::BTreeSet<_>>()
+        .len();
     println!("{} runs ({graphs} graphs, {inputs} inputs)", m.runs.len());
 }
 
 fn graph_errors(errors: &[relievo_graph::GraphError]) -> i32 {
     let mut err = std::io::stderr().lock();
     for e in errors {
-        let _ = std::io::Write::write_fmt(&mut err, format_args!("{}", crate::render::graph_error(e)));
+        let _ =
+            std::io::Write::write_fmt(&mut err, format_args!("{}", crate::render::graph_error(e)));
     }
-    eprintln!("{} error{}", errors.len(), if errors.len() == 1 { "" } else { "s" });
+    eprintln!(
+        "{} error{}",
+        errors.len(),
+        if errors.len() == 1 { "" } else { "s" }
+    );
     2
 }
 
@@ -182,8 +203,16 @@ fn results_summary(out: &Path, manifest: &Manifest) -> i32 {
                 out.join("results.csv").display(),
                 r.rows.len(),
                 manifest.runs.len(),
-                if r.missing.is_empty() { String::new() } else { format!(", {} not run yet", r.missing.len()) },
-                if failed > 0 { format!(", {failed} failed") } else { String::new() }
+                if r.missing.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {} not run yet", r.missing.len())
+                },
+                if failed > 0 {
+                    format!(", {failed} failed")
+                } else {
+                    String::new()
+                }
             );
             i32::from(failed > 0)
         }
@@ -198,7 +227,11 @@ fn results_summary(out: &Path, manifest: &Manifest) -> i32 {
 ///
 /// # Errors
 /// The exit code, after printing what is wrong.
-pub fn manifest_of(sweep_file: &Path, out: &Path, registry: &Registry) -> Result<(Sweep, Manifest), i32> {
+pub fn manifest_of(
+    sweep_file: &Path,
+    out: &Path,
+    registry: &Registry,
+) -> Result<(Sweep, Manifest), i32> {
     let sweep = load_sweep(sweep_file).map_err(|e| graph_errors(&e))?;
     if let Some(p) = &sweep.prepare {
         prepare(p).map_err(|e| {
@@ -232,7 +265,9 @@ pub fn cmd_sweep(a: &SweepArgs, registry: &Registry) -> i32 {
         return 0;
     }
     if a.slurm {
-        return match save_manifest(&out, &manifest, false).and_then(|_| slurm(a, &sweep, &manifest, &out)) {
+        return match save_manifest(&out, &manifest, false)
+            .and_then(|_| slurm(a, &sweep, &manifest, &out))
+        {
             Ok(()) => 0,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -241,14 +276,21 @@ pub fn cmd_sweep(a: &SweepArgs, registry: &Registry) -> i32 {
         };
     }
     match save_manifest(&out, &manifest, a.shard.is_some()) {
-        Ok(true) => eprintln!("manifest: {} ({} runs)", out.join("manifest.json").display(), manifest.runs.len()),
+        Ok(true) => eprintln!(
+            "manifest: {} ({} runs)",
+            out.join("manifest.json").display(),
+            manifest.runs.len()
+        ),
         Ok(false) => {}
         Err(e) => {
             eprintln!("error: {e}");
             return 2;
         }
     }
-    let cache = a.cache.clone().unwrap_or_else(|| crate::cli::default_cache(&sweep.graphs[0].file));
+    let cache = a
+        .cache
+        .clone()
+        .unwrap_or_else(|| crate::cli::default_cache(&sweep.graphs[0].file));
     let store = match Store::open(&cache) {
         Ok(s) => s,
         Err(e) => {
@@ -262,9 +304,11 @@ pub fn cmd_sweep(a: &SweepArgs, registry: &Registry) -> i32 {
     };
     let bar = ProgressBar::with_draw_target(Some(runs.len() as u64), ProgressDrawTarget::stderr());
     bar.set_style(
-        ProgressStyle::with_template("sweep [{bar:30}] {pos}/{len} {elapsed_precise} ETA {eta_precise} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "sweep [{bar:30}] {pos}/{len} {elapsed_precise} ETA {eta_precise} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     let progress = Bar {
         bar,
@@ -284,16 +328,24 @@ pub fn cmd_sweep(a: &SweepArgs, registry: &Registry) -> i32 {
             return 2;
         }
     };
-    let (computed, cached, node_ms, failed) = progress.totals.lock().map(|t| *t).unwrap_or_default();
+    let (computed, cached, node_ms, failed) =
+        progress.totals.lock().map(|t| *t).unwrap_or_default();
     let overhead = if node_ms > 0.0 {
-        format!(", overhead {:.1} % over the node times", 100.0 * (report.wall_ms - node_ms) / node_ms)
+        format!(
+            ", overhead {:.1} % over the node times",
+            100.0 * (report.wall_ms - node_ms) / node_ms
+        )
     } else {
         String::new()
     };
     eprintln!(
         "sweep: {} runs{}, {computed} nodes computed, {cached} cached, in {:.3} s (node time {:.3} s{overhead})",
         runs.len(),
-        if failed > 0 { format!(" ({failed} failed)") } else { String::new() },
+        if failed > 0 {
+            format!(" ({failed} failed)")
+        } else {
+            String::new()
+        },
         report.wall_ms / 1e3,
         node_ms / 1e3
     );
@@ -340,15 +392,25 @@ fn slurm(a: &SweepArgs, sweep: &Sweep, manifest: &Manifest, out: &Path) -> Resul
     let tasks = a.tasks.unwrap_or(n).clamp(1, n.min(1000));
     let dir = out.join("slurm");
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let exe = std::env::current_exe().map_err(|e| format!("cannot find the relievo binary: {e}"))?;
-    let cache = a.cache.clone().unwrap_or_else(|| crate::cli::default_cache(&sweep.graphs[0].file));
+    let exe =
+        std::env::current_exe().map_err(|e| format!("cannot find the relievo binary: {e}"))?;
+    let cache = a
+        .cache
+        .clone()
+        .unwrap_or_else(|| crate::cli::default_cache(&sweep.graphs[0].file));
     let cwd = std::env::current_dir().map_err(|e| e.to_string())?;
     let name = a
         .sweep
         .file_stem()
         .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned())
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect::<String>();
     let array = match a.max_parallel {
         Some(k) => format!("0-{}%{}", tasks - 1, k.max(1)),
@@ -379,7 +441,8 @@ fn slurm(a: &SweepArgs, sweep: &Sweep, manifest: &Manifest, out: &Path) -> Resul
         cache = sh(&absolute(&cache)),
     ));
     let file = dir.join("array.sbatch");
-    relievo_store::write_atomic(&file, script.as_bytes()).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
+    relievo_store::write_atomic(&file, script.as_bytes())
+        .map_err(|e| format!("cannot write {}: {e}", file.display()))?;
     eprintln!("slurm: {} ({tasks} tasks for {n} runs)", file.display());
     if a.submit {
         let o = std::process::Command::new("sbatch")
@@ -388,11 +451,18 @@ fn slurm(a: &SweepArgs, sweep: &Sweep, manifest: &Manifest, out: &Path) -> Resul
             .output()
             .map_err(|e| format!("cannot run sbatch: {e}"))?;
         if !o.status.success() {
-            return Err(format!("sbatch failed: {}", String::from_utf8_lossy(&o.stderr).trim()));
+            return Err(format!(
+                "sbatch failed: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            ));
         }
         let id = String::from_utf8_lossy(&o.stdout).trim().to_string();
         println!("{id}");
-        eprintln!("submitted job array {id}; when it is done: relievo sweep {} --out {} --collect", a.sweep.display(), out.display());
+        eprintln!(
+            "submitted job array {id}; when it is done: relievo sweep {} --out {} --collect",
+            a.sweep.display(),
+            out.display()
+        );
     } else {
         eprintln!("submit with: sbatch {}", file.display());
     }

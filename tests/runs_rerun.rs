@@ -18,7 +18,11 @@ fn relievo(args: &[String]) -> Output {
 
 fn ok(args: &[String]) -> String {
     let o = relievo(args);
-    assert!(o.status.success(), "relievo {args:?}:\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "relievo {args:?}:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
@@ -28,7 +32,10 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     for e in std::fs::read_dir(dir).unwrap().flatten() {
         let p = e.path();
         if p.is_file() {
-            out.insert(p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap());
+            out.insert(
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            );
         }
     }
     out
@@ -44,8 +51,14 @@ fn list_show_diff_and_rerun_byte_for_byte() {
     let runs = tmp.path().join(".relievo/runs");
     let run = |extra: &[&str]| {
         let mut a: Vec<String> = vec!["run".into(), "-q".into(), graph.display().to_string()];
-        a.push(format!("--set=painting.path={:?}", painting.display().to_string()));
-        a.push(format!("--set=save_strokes.dir={:?}", strokes.display().to_string()));
+        a.push(format!(
+            "--set=painting.path={:?}",
+            painting.display().to_string()
+        ));
+        a.push(format!(
+            "--set=save_strokes.dir={:?}",
+            strokes.display().to_string()
+        ));
         a.extend(extra.iter().map(|s| (*s).to_string()));
         ok(&a);
     };
@@ -76,20 +89,45 @@ fn list_show_diff_and_rerun_byte_for_byte() {
     }
 
     // The diff names the override, the parameter and the outputs that changed.
-    let o = relievo(&["runs".into(), "diff".into(), ids[0].clone(), ids[1].clone(), dir.clone()]);
+    let o = relievo(&[
+        "runs".into(),
+        "diff".into(),
+        ids[0].clone(),
+        ids[1].clone(),
+        dir.clone(),
+    ]);
     assert_eq!(o.status.code(), Some(1), "differing records exit 1");
     let diff = String::from_utf8_lossy(&o.stdout);
     assert!(diff.contains("--set only in B: strokes.k=4"), "{diff}");
     assert!(diff.contains("node `strokes`: param k: 6 → 4"), "{diff}");
-    assert!(diff.contains("node `strokes`: output strokes differs"), "{diff}");
-    assert!(!diff.contains("node `painting`"), "the painting did not change: {diff}");
-    let same = relievo(&["runs".into(), "diff".into(), ids[0].clone(), ids[0].clone(), dir.clone()]);
+    assert!(
+        diff.contains("node `strokes`: output strokes differs"),
+        "{diff}"
+    );
+    assert!(
+        !diff.contains("node `painting`"),
+        "the painting did not change: {diff}"
+    );
+    let same = relievo(&[
+        "runs".into(),
+        "diff".into(),
+        ids[0].clone(),
+        ids[0].clone(),
+        dir.clone(),
+    ]);
     assert_eq!(same.status.code(), Some(0));
 
     // Rerun the first record on a fresh cache: every node computed again, every output as
     // recorded, the stroke folder byte-identical to the first run's.
     std::fs::remove_dir_all(&strokes).unwrap();
     let out = ok(&["rerun".into(), ids[0].clone(), dir.clone()]);
-    assert!(out.contains("3 nodes computed") && out.contains(" 0 differ"), "{out}");
-    assert_eq!(files(&strokes), saved, "the rerun's files differ from the first run's");
+    assert!(
+        out.contains("3 nodes computed") && out.contains(" 0 differ"),
+        "{out}"
+    );
+    assert_eq!(
+        files(&strokes),
+        saved,
+        "the rerun's files differ from the first run's"
+    );
 }

@@ -21,10 +21,15 @@ fn sweep_file(dir: &Path) -> PathBuf {
     let src = std::fs::read_to_string(repo().join("sweeps/layer_energy.ron")).unwrap();
     let graphs = repo().join("graphs");
     let fixtures = repo().join("tests/fixtures/sweep");
-    assert!(src.contains("\"../graphs/layers.ron\"") && src.contains("\"../data/bench/*_256.png\""));
+    assert!(
+        src.contains("\"../graphs/layers.ron\"") && src.contains("\"../data/bench/*_256.png\"")
+    );
     let src = src
         .replace("\"../graphs/", &format!("\"{}/", graphs.display()))
-        .replace("\"../data/bench/*_256.png\"", &format!("\"{}/*_48.png\"", fixtures.display()));
+        .replace(
+            "\"../data/bench/*_256.png\"",
+            &format!("\"{}/*_48.png\"", fixtures.display()),
+        );
     let path = dir.join("layer_energy.ron");
     std::fs::write(&path, src).unwrap();
     path
@@ -59,7 +64,9 @@ fn computed_by_kind(dir: &Path, skip: &[PathBuf]) -> (BTreeMap<String, usize>, V
         let rec: serde_json::Value = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
         for n in rec["nodes"].as_array().unwrap() {
             if n["status"] == "computed" {
-                *counts.entry(n["kind"].as_str().unwrap().to_string()).or_insert(0) += 1;
+                *counts
+                    .entry(n["kind"].as_str().unwrap().to_string())
+                    .or_insert(0) += 1;
             }
         }
         seen.push(p);
@@ -81,10 +88,23 @@ fn shared_prefix_computed_once_per_painting_and_rerun_computes_nothing() {
     assert_eq!(manifest["runs"].as_array().unwrap().len(), 20);
     let (counts, records) = computed_by_kind(&out.join("runs"), &[]);
     assert_eq!(records.len(), 20, "one run record per run");
-    for kind in ["image.load", "palette.hull", "flow.etf", "flow.coherent_lines"] {
-        assert_eq!(counts.get(kind), Some(&2), "{kind}: once per painting ({counts:?})");
+    for kind in [
+        "image.load",
+        "palette.hull",
+        "flow.etf",
+        "flow.coherent_lines",
+    ] {
+        assert_eq!(
+            counts.get(kind),
+            Some(&2),
+            "{kind}: once per painting ({counts:?})"
+        );
     }
-    assert_eq!(counts.get("layers.solve"), Some(&20), "one solve per point ({counts:?})");
+    assert_eq!(
+        counts.get("layers.solve"),
+        Some(&20),
+        "one solve per point ({counts:?})"
+    );
     assert_eq!(counts.get("layers.coherent_rmse"), Some(&20), "{counts:?}");
 
     // The results: one row per run, the collected figures filled in.
@@ -112,8 +132,18 @@ fn shared_prefix_computed_once_per_painting_and_rerun_computes_nothing() {
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 21, "{csv}");
     let head = csv.lines().next().unwrap();
-    for col in ["solve.w_flow", "solve.w_edge", "coherent_rmse", "ms.solve", "computed", "cached"] {
-        assert!(head.split(',').any(|c| c == col), "no column {col} in {head}");
+    for col in [
+        "solve.w_flow",
+        "solve.w_edge",
+        "coherent_rmse",
+        "ms.solve",
+        "computed",
+        "cached",
+    ] {
+        assert!(
+            head.split(',').any(|c| c == col),
+            "no column {col} in {head}"
+        );
     }
 
     // Second run: nothing computed, every row served from the cache.
@@ -130,5 +160,8 @@ fn shared_prefix_computed_once_per_painting_and_rerun_computes_nothing() {
             .map(|l| l.split(',').take(4 + 4 + 3).collect::<Vec<_>>().join(","))
             .collect()
     };
-    assert_eq!(figures(&after), figures(&String::from_utf8(before).unwrap()));
+    assert_eq!(
+        figures(&after),
+        figures(&String::from_utf8(before).unwrap())
+    );
 }

@@ -47,12 +47,23 @@ fn relievo(args: &[&str], extra: &[&Path]) -> String {
 fn sweep_file(dir: &Path) -> PathBuf {
     let src = std::fs::read_to_string(repo().join("sweeps/lstroke_vs_dstroke.ron")).unwrap();
     let sets = dir.join("sets");
-    for s in ["\"../graphs/", "\"../out/sweeps/stroke_sets", "count: 4, size: 256", "*_256/"] {
+    for s in [
+        "\"../graphs/",
+        "\"../out/sweeps/stroke_sets",
+        "count: 4, size: 256",
+        "*_256/",
+    ] {
         assert!(src.contains(s), "the shipped sweep changed: no {s}");
     }
     let src = src
-        .replace("\"../graphs/", &format!("\"{}/", repo().join("graphs").display()))
-        .replace("\"../out/sweeps/stroke_sets", &format!("\"{}", sets.display()))
+        .replace(
+            "\"../graphs/",
+            &format!("\"{}/", repo().join("graphs").display()),
+        )
+        .replace(
+            "\"../out/sweeps/stroke_sets",
+            &format!("\"{}", sets.display()),
+        )
         .replace("count: 4, size: 256", "count: 1, size: 64")
         .replace("*_256/", "*_64/");
     let path = dir.join("lstroke_vs_dstroke.ron");
@@ -66,7 +77,10 @@ fn report_of_the_three_methods_renders_in_chromium() {
     let file = sweep_file(tmp.path());
     let out = tmp.path().join("out");
     let cache = tmp.path().join("cache");
-    relievo(&["sweep", "-q", "--out"], &[&out, Path::new("--cache"), &cache, &file]);
+    relievo(
+        &["sweep", "-q", "--out"],
+        &[&out, Path::new("--cache"), &cache, &file],
+    );
     relievo(&["report"], &[&out]);
 
     // All three methods, each scored on every sample (4 sets × 1 sample).
@@ -89,11 +103,17 @@ fn report_of_the_three_methods_renders_in_chromium() {
     }
     let html = std::fs::read_to_string(out.join("report/index.html")).unwrap();
     for g in ["lstroke", "dstroke", "baseline"] {
-        assert!(html.contains(&format!("<tr><td>{g}</td>")), "summary row of {g}");
+        assert!(
+            html.contains(&format!("<tr><td>{g}</td>")),
+            "summary row of {g}"
+        );
     }
     assert!(html.contains("bars_mean_iou.svg") && out.join("report/bars_mean_iou.svg").is_file());
     // No network: nothing but relative links and inline data.
-    assert!(!html.contains("http://") && !html.contains("https://"), "the page reaches out");
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "the page reaches out"
+    );
 
     let ci = std::env::var("CI").is_ok_and(|v| v == "true");
     let (Some(node), Some(chromium), Some(pptr)) = (
@@ -101,7 +121,10 @@ fn report_of_the_three_methods_renders_in_chromium() {
         on_path("chromium").or_else(|| on_path("chromium-browser")),
         puppeteer(),
     ) else {
-        assert!(!ci, "CI=true but node, chromium or puppeteer-core is missing");
+        assert!(
+            !ci,
+            "CI=true but node, chromium or puppeteer-core is missing"
+        );
         eprintln!("skipped the browser check: node, chromium or puppeteer-core missing");
         return;
     };
@@ -119,7 +142,12 @@ fn report_of_the_three_methods_renders_in_chromium() {
     let line = stdout
         .lines()
         .find_map(|l| l.strip_prefix("RESULT "))
-        .unwrap_or_else(|| panic!("no result:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr)));
+        .unwrap_or_else(|| {
+            panic!(
+                "no result:\n{stdout}\n{}",
+                String::from_utf8_lossy(&o.stderr)
+            )
+        });
     let r: serde_json::Value = serde_json::from_str(line).unwrap();
     assert!(r.get("fatal").is_none(), "{r}");
     assert_eq!(r["console"], serde_json::json!([]), "console errors: {r}");
@@ -129,7 +157,11 @@ fn report_of_the_three_methods_renders_in_chromium() {
     assert!(r["images"].as_u64().unwrap() >= 12 + 2, "{r}");
     assert_eq!(r["rows"], 12, "{r}");
     assert!(r["plots"].as_u64().unwrap() >= 2, "{r}");
-    assert_eq!(r["graphs"], serde_json::json!(["lstroke", "dstroke", "baseline"]), "{r}");
+    assert_eq!(
+        r["graphs"],
+        serde_json::json!(["lstroke", "dstroke", "baseline"]),
+        "{r}"
+    );
     assert_eq!(r["sorted"], true, "{r}");
 
     // The screenshot is not blank: many distinct colours, not one background.
@@ -138,5 +170,9 @@ fn report_of_the_three_methods_renders_in_chromium() {
     for px in img.as_slice().chunks(img.channels()) {
         colours.insert(px.iter().map(|v| (v * 255.0) as u8).collect::<Vec<_>>());
     }
-    assert!(colours.len() > 50, "the screenshot looks blank ({} colours)", colours.len());
+    assert!(
+        colours.len() > 50,
+        "the screenshot looks blank ({} colours)",
+        colours.len()
+    );
 }

@@ -38,7 +38,11 @@ impl Drop for Daemons {
 }
 
 fn free_port() -> u16 {
-    TcpListener::bind(("127.0.0.1", 0)).unwrap().local_addr().unwrap().port()
+    TcpListener::bind(("127.0.0.1", 0))
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
 }
 
 fn hostname() -> String {
@@ -64,8 +68,14 @@ fn wait_until(what: &str, limit: Duration, mut f: impl FnMut() -> bool, logs: &P
             let mut s = String::new();
             for e in std::fs::read_dir(logs).unwrap().flatten() {
                 let p = e.path();
-                if p.extension().is_some_and(|x| x == "log" || x == "err" || x == "out") {
-                    s.push_str(&format!("--- {}\n{}\n", p.display(), std::fs::read_to_string(&p).unwrap_or_default()));
+                if p.extension()
+                    .is_some_and(|x| x == "log" || x == "err" || x == "out")
+                {
+                    s.push_str(&format!(
+                        "--- {}\n{}\n",
+                        p.display(),
+                        std::fs::read_to_string(&p).unwrap_or_default()
+                    ));
                 }
             }
             panic!("timed out waiting for {what}\n{s}");
@@ -121,8 +131,18 @@ fn start_slurm(dir: &Path) -> (Daemons, PathBuf) {
     ));
     wait_until("munged", Duration::from_secs(20), || socket.exists(), dir);
     let c = conf.to_string_lossy().into_owned();
-    daemons.0.push(spawn(&on_path("slurmctld").unwrap(), &["-D", "-f", &c], &dir.join("slurmctld.out"), &conf));
-    daemons.0.push(spawn(&on_path("slurmd").unwrap(), &["-D", "-f", &c], &dir.join("slurmd.out"), &conf));
+    daemons.0.push(spawn(
+        &on_path("slurmctld").unwrap(),
+        &["-D", "-f", &c],
+        &dir.join("slurmctld.out"),
+        &conf,
+    ));
+    daemons.0.push(spawn(
+        &on_path("slurmd").unwrap(),
+        &["-D", "-f", &c],
+        &dir.join("slurmd.out"),
+        &conf,
+    ));
     wait_until(
         "the node to be idle",
         Duration::from_secs(60),
@@ -162,7 +182,12 @@ fn sweep_file(dir: &Path) -> PathBuf {
 }
 
 fn relievo(args: &[&str], paths: &[&Path], conf: &Path) -> String {
-    let o = Command::new(BIN).args(args).args(paths).env("SLURM_CONF", conf).output().unwrap();
+    let o = Command::new(BIN)
+        .args(args)
+        .args(paths)
+        .env("SLURM_CONF", conf)
+        .output()
+        .unwrap();
     assert!(
         o.status.success(),
         "relievo {args:?} {paths:?} failed:\n{}",
@@ -173,7 +198,8 @@ fn relievo(args: &[&str], paths: &[&Path], conf: &Path) -> String {
 
 /// (run, metrics) of every row.
 fn figures(out: &Path) -> Vec<(String, serde_json::Value)> {
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     v["rows"]
         .as_array()
         .unwrap()
@@ -189,8 +215,14 @@ fn computed_in_new_records(dir: &Path, old: &[PathBuf]) -> (usize, Vec<PathBuf>)
         let p = e.path();
         if p.extension().is_some_and(|x| x == "json") {
             if !old.contains(&p) {
-                let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
-                computed += r["nodes"].as_array().unwrap().iter().filter(|n| n["status"] == "computed").count();
+                let r: serde_json::Value =
+                    serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+                computed += r["nodes"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .filter(|n| n["status"] == "computed")
+                    .count();
             }
             all.push(p);
         }
@@ -207,7 +239,9 @@ fn wait_for_array(job: &str, conf: &Path, dir: &Path) {
                 .args(["-h", "-j", job])
                 .env("SLURM_CONF", conf)
                 .output()
-                .is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).trim().is_empty())
+                .is_ok_and(|o| {
+                    o.status.success() && String::from_utf8_lossy(&o.stdout).trim().is_empty()
+                })
         },
         dir,
     );
@@ -221,8 +255,15 @@ fn job_array_results_equal_a_local_run_and_resubmission_computes_nothing() {
         .filter(|b| on_path(b).is_none())
         .collect();
     if !missing.is_empty() {
-        assert!(!ci, "CI=true but {} missing (apt slurm-wlm munge)", missing.join(", "));
-        eprintln!("skipped: {} missing (apt-get install slurm-wlm munge)", missing.join(", "));
+        assert!(
+            !ci,
+            "CI=true but {} missing (apt slurm-wlm munge)",
+            missing.join(", ")
+        );
+        eprintln!(
+            "skipped: {} missing (apt-get install slurm-wlm munge)",
+            missing.join(", ")
+        );
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -231,7 +272,16 @@ fn job_array_results_equal_a_local_run_and_resubmission_computes_nothing() {
     // The local run, for comparison (its own cache).
     let local = tmp.path().join("local");
     let none = tmp.path().join("no-slurm.conf");
-    relievo(&["sweep", "-q", "--out"], &[&local, Path::new("--cache"), &tmp.path().join("local-cache"), &file], &none);
+    relievo(
+        &["sweep", "-q", "--out"],
+        &[
+            &local,
+            Path::new("--cache"),
+            &tmp.path().join("local-cache"),
+            &file,
+        ],
+        &none,
+    );
     let want = figures(&local);
     assert_eq!(want.len(), 8, "2 × 2 points × 2 inputs");
 
@@ -242,16 +292,40 @@ fn job_array_results_equal_a_local_run_and_resubmission_computes_nothing() {
     let cache = tmp.path().join("shared-cache");
     let submit = |max: &str| -> String {
         let stdout = relievo(
-            &["sweep", "--slurm", "--submit", "--partition", "relievo", "--max-parallel", max, "--tasks", "4", "--out"],
+            &[
+                "sweep",
+                "--slurm",
+                "--submit",
+                "--partition",
+                "relievo",
+                "--max-parallel",
+                max,
+                "--tasks",
+                "4",
+                "--out",
+            ],
             &[&out, Path::new("--cache"), &cache, &file],
             &conf,
         );
-        stdout.trim().lines().last().unwrap_or("").trim().to_string()
+        stdout
+            .trim()
+            .lines()
+            .last()
+            .unwrap_or("")
+            .trim()
+            .to_string()
     };
     let job = submit("2");
-    assert!(job.chars().all(|c| c.is_ascii_digit()) && !job.is_empty(), "job id `{job}`");
+    assert!(
+        job.chars().all(|c| c.is_ascii_digit()) && !job.is_empty(),
+        "job id `{job}`"
+    );
     let script = std::fs::read_to_string(out.join("slurm/array.sbatch")).unwrap();
-    assert!(script.contains("#SBATCH --array=0-3%2") && script.contains("--shard \"$SLURM_ARRAY_TASK_ID/4\""), "{script}");
+    assert!(
+        script.contains("#SBATCH --array=0-3%2")
+            && script.contains("--shard \"$SLURM_ARRAY_TASK_ID/4\""),
+        "{script}"
+    );
     assert!(script.contains("#SBATCH --partition=relievo"), "{script}");
     wait_for_array(&job, &conf, &slurm_dir);
     relievo(&["sweep", "--collect", "--out"], &[&out, &file], &conf);

@@ -38,13 +38,13 @@ async function main() {
     out.rows = await page.$$eval('#results tbody tr', (rs) => rs.length);
     out.plots = await page.$$eval('figure img', (is) => is.length);
     out.graphs = await page.$$eval('table.summary tbody tr td:first-child', (ts) => ts.map((t) => t.textContent));
+    await page.screenshot({ path: shot, fullPage: false });
     // Sorting: click the `graph` column, then check the column is in order.
     await page.click('#results th[data-col="1"]');
     out.sorted = await page.$$eval('#results tbody tr td:nth-child(2)', (ts) => {
       const v = ts.map((t) => t.textContent);
       return v.every((x, i) => i === 0 || v[i - 1].localeCompare(x) <= 0);
     });
-    await page.screenshot({ path: shot, fullPage: false });
   } finally {
     await browser.close();
   }

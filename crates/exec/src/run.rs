@@ -197,7 +197,13 @@ impl Env<'_> {
             .max_by_key(|(r, _)| r.components().count());
         if let Some((r, written)) = best {
             let rest = path.strip_prefix(r).unwrap_or(Path::new(""));
-            let joined = Path::new(written).join(rest);
+            // `join("")` would add a trailing `/`, and a file path ending in `/` never
+            // matches the file again (an absolute output file was never a cache hit).
+            let joined = if rest.as_os_str().is_empty() {
+                PathBuf::from(written)
+            } else {
+                Path::new(written).join(rest)
+            };
             return if joined.is_absolute() {
                 joined.display().to_string()
             } else {

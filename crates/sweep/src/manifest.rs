@@ -57,7 +57,12 @@ pub fn compose(graph_src: &str, label: &str, add: &[String]) -> Result<String, G
     if add.is_empty() {
         return Ok(graph_src.to_string());
     }
-    let no_nodes = || file_error(label, "the graph has no `nodes: {…}` map to add the sweep's nodes to".into());
+    let no_nodes = || {
+        file_error(
+            label,
+            "the graph has no `nodes: {…}` map to add the sweep's nodes to".into(),
+        )
+    };
     let root = relievo_ron::parse(graph_src).map_err(|e| {
         let (line, col) = relievo_ron::line_col(graph_src, e.span.start);
         GraphError {
@@ -69,7 +74,11 @@ pub fn compose(graph_src: &str, label: &str, add: &[String]) -> Result<String, G
     let Value::Struct { fields, .. } = &root.value else {
         return Err(no_nodes());
     };
-    let nodes = fields.iter().find(|(k, _)| k.name == "nodes").map(|(_, v)| v).ok_or_else(no_nodes)?;
+    let nodes = fields
+        .iter()
+        .find(|(k, _)| k.name == "nodes")
+        .map(|(_, v)| v)
+        .ok_or_else(no_nodes)?;
     let Value::Map(entries) = &nodes.value else {
         return Err(no_nodes());
     };
@@ -143,8 +152,12 @@ pub fn graph_texts(sweep: &Sweep) -> Result<Vec<String>, Vec<GraphError>> {
         .iter()
         .map(|g| {
             let label = g.file.display().to_string();
-            let src = std::fs::read_to_string(&g.file)
-                .map_err(|e| vec![file_error(&label, format!("cannot read the graph file: {e}"))])?;
+            let src = std::fs::read_to_string(&g.file).map_err(|e| {
+                vec![file_error(
+                    &label,
+                    format!("cannot read the graph file: {e}"),
+                )]
+            })?;
             compose(&src, &label, &sweep.add).map_err(|e| vec![e])
         })
         .collect()
@@ -229,7 +242,11 @@ pub fn expand(
                         Ok(g) => Some(g),
                         Err(e) => {
                             errors.extend(e);
-                            errors.push(at_entry(sweep, *span, &format!("{} (run {id})", entry.name)));
+                            errors.push(at_entry(
+                                sweep,
+                                *span,
+                                &format!("{} (run {id})", entry.name),
+                            ));
                             failed = true;
                             None
                         }

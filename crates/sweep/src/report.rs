@@ -86,7 +86,12 @@ fn line_plot(
 ) -> Result<String, String> {
     let pts: Vec<(f64, f64)> = series.values().flatten().copied().collect();
     let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
         |(a, b, c, d), &(x, y)| (a.min(x), b.max(x), c.min(y), d.max(y)),
     );
     if x1 <= x0 {
@@ -122,7 +127,9 @@ fn line_plot(
                 .draw_series(LineSeries::new(p.clone(), c.stroke_width(2)))
                 .map_err(plot_err)?
                 .label(g.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
             chart
                 .draw_series(p.iter().map(|&q| Circle::new(q, 3, c.filled())))
                 .map_err(plot_err)?;
@@ -170,7 +177,10 @@ fn bar_plot(
                 SegmentValue::CenterOf(i) if *i < inputs.len() => {
                     let s = &inputs[*i];
                     if s.chars().count() > 18 {
-                        format!("…{}", s.chars().skip(s.chars().count() - 17).collect::<String>())
+                        format!(
+                            "…{}",
+                            s.chars().skip(s.chars().count() - 17).collect::<String>()
+                        )
                     } else {
                         s.clone()
                     }
@@ -194,16 +204,21 @@ fn bar_plot(
                 let seg = f64::from(xb - xa);
                 let l = xa + (seg * (0.1 + gw * gi as f64)) as i32;
                 let r = xa + (seg * (0.1 + gw * (gi + 1) as f64)) as i32 - 1;
-                root.draw(&Rectangle::new([(l, ya.min(yb)), (r.max(l + 1), ya.max(yb))], c.filled()))
-                    .map_err(plot_err)?;
+                root.draw(&Rectangle::new(
+                    [(l, ya.min(yb)), (r.max(l + 1), ya.max(yb))],
+                    c.filled(),
+                ))
+                .map_err(plot_err)?;
             }
         }
         // Legend: one swatch per graph.
         for (gi, g) in graphs.iter().enumerate() {
             let c = COLOURS[gi % COLOURS.len()];
             let x = 80 + 130 * gi as i32;
-            root.draw(&Rectangle::new([(x, 28), (x + 14, 40)], c.filled())).map_err(plot_err)?;
-            root.draw(&Text::new(g.clone(), (x + 18, 28), ("sans-serif", 13))).map_err(plot_err)?;
+            root.draw(&Rectangle::new([(x, 34), (x + 14, 46)], c.filled()))
+                .map_err(plot_err)?;
+            root.draw(&Text::new(g.clone(), (x + 18, 34), ("sans-serif", 13)))
+                .map_err(plot_err)?;
         }
         root.present().map_err(plot_err)?;
     }
@@ -298,18 +313,31 @@ pub fn write_report(out: &Path) -> Result<ReportFiles, String> {
             if series.values().all(|s| s.len() < 2) {
                 continue;
             }
-            let name = format!("plot_{}_vs_{}.svg", crate::spec::sanitize(m), crate::spec::sanitize(p));
+            let name = format!(
+                "plot_{}_vs_{}.svg",
+                crate::spec::sanitize(m),
+                crate::spec::sanitize(p)
+            );
             let svg = line_plot(&format!("{m} against {p}"), p, m, &series)?;
             let path = dir.join(&name);
-            write_atomic(&path, svg.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-            let _ = writeln!(plot_html, "<figure><img src=\"{name}\" alt=\"{0}\" width=\"520\" height=\"340\"><figcaption>{0}</figcaption></figure>", esc(&format!("{m} against {p} (mean over inputs; one line per graph)")));
+            write_atomic(&path, svg.as_bytes())
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            let _ = writeln!(
+                plot_html,
+                "<figure><img src=\"{name}\" alt=\"{0}\" width=\"520\" height=\"340\"><figcaption>{0}</figcaption></figure>",
+                esc(&format!(
+                    "{m} against {p} (mean over inputs; one line per graph)"
+                ))
+            );
             plots.push(path);
         }
         let mut value: BTreeMap<(String, String), f64> = BTreeMap::new();
         let mut acc: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
         for r in &ok_rows {
             if let Some(y) = num(r.metrics.get(m)) {
-                acc.entry((r.input.clone(), r.graph.clone())).or_default().push(y);
+                acc.entry((r.input.clone(), r.graph.clone()))
+                    .or_default()
+                    .push(y);
             }
         }
         for (k, v) in acc {
@@ -321,13 +349,21 @@ pub fn write_report(out: &Path) -> Result<ReportFiles, String> {
         let name = format!("bars_{}.svg", crate::spec::sanitize(m));
         let svg = bar_plot(&format!("{m} per input"), m, &inputs, &graphs, &value)?;
         let path = dir.join(&name);
-        write_atomic(&path, svg.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        let _ = writeln!(plot_html, "<figure><img src=\"{name}\" alt=\"{0}\"><figcaption>{0}</figcaption></figure>", esc(&format!("{m} per input (mean over points; one bar per graph)")));
+        write_atomic(&path, svg.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        let _ = writeln!(
+            plot_html,
+            "<figure><img src=\"{name}\" alt=\"{0}\"><figcaption>{0}</figcaption></figure>",
+            esc(&format!(
+                "{m} per input (mean over points; one bar per graph)"
+            ))
+        );
         plots.push(path);
     }
 
     // Summary: mean of each metric per graph.
-    let mut summary = String::from("<table class=\"summary\"><thead><tr><th>graph</th><th>runs</th>");
+    let mut summary =
+        String::from("<table class=\"summary\"><thead><tr><th>graph</th><th>runs</th>");
     for m in &metrics {
         let _ = write!(summary, "<th>mean {}</th>", esc(m));
     }
@@ -349,13 +385,19 @@ pub fn write_report(out: &Path) -> Result<ReportFiles, String> {
 
     // The results table.
     let mut table = String::from("<table id=\"results\" class=\"sortable\"><thead><tr>");
-    let mut head: Vec<String> = ["run", "graph", "input", "point"].map(String::from).to_vec();
+    let mut head: Vec<String> = ["run", "graph", "input", "point"]
+        .map(String::from)
+        .to_vec();
     head.extend(manifest.columns.iter().cloned());
     head.extend(metrics.iter().cloned());
     head.extend(times.iter().cloned());
     head.extend(["wall ms", "computed", "cached", "status", "record"].map(String::from));
     for (i, h) in head.iter().enumerate() {
-        let _ = write!(table, "<th data-col=\"{i}\" title=\"click to sort\">{}</th>", esc(h));
+        let _ = write!(
+            table,
+            "<th data-col=\"{i}\" title=\"click to sort\">{}</th>",
+            esc(h)
+        );
     }
     table.push_str("</tr></thead><tbody>");
     for r in &rows {
@@ -410,15 +452,37 @@ pub fn write_report(out: &Path) -> Result<ReportFiles, String> {
         for (g, p) in &points {
             let first = rows.iter().find(|r| &r.graph == g && r.point == *p);
             let params: Vec<String> = first
-                .map(|r| r.params.iter().map(|(k, v)| format!("{k}={}", cell(Some(v)).0)).collect())
+                .map(|r| {
+                    r.params
+                        .iter()
+                        .map(|(k, v)| format!("{k}={}", cell(Some(v)).0))
+                        .collect()
+                })
                 .unwrap_or_default();
-            let _ = write!(grid, "<h3>{} · point {} <small>{}</small></h3><div class=\"grid\">", esc(g), p, esc(&params.join(" ")));
+            let _ = write!(
+                grid,
+                "<h3>{} · point {} <small>{}</small></h3><div class=\"grid\">",
+                esc(g),
+                p,
+                esc(&params.join(" "))
+            );
             for r in rows.iter().filter(|r| &r.graph == g && r.point == *p) {
-                let _ = write!(grid, "<div class=\"cell\" id=\"img-{}\"><div class=\"cap\"><a href=\"#{}\">{}</a></div>", esc(&r.run), esc(&r.run), esc(&r.input));
+                let _ = write!(
+                    grid,
+                    "<div class=\"cell\" id=\"img-{}\"><div class=\"cap\"><a href=\"#{}\">{}</a></div>",
+                    esc(&r.run),
+                    esc(&r.run),
+                    esc(&r.input)
+                );
                 for img in &r.images {
                     if out.join(img).is_file() {
                         let name = img.rsplit('/').next().unwrap_or(img);
-                        let _ = write!(grid, "<a href=\"{0}\"><img loading=\"lazy\" src=\"{0}\" alt=\"{1}\" title=\"{1}\"></a>", esc(&href(img)), esc(name));
+                        let _ = write!(
+                            grid,
+                            "<a href=\"{0}\"><img loading=\"lazy\" src=\"{0}\" alt=\"{1}\" title=\"{1}\"></a>",
+                            esc(&href(img)),
+                            esc(name)
+                        );
                     }
                 }
                 grid.push_str("</div>");
@@ -427,11 +491,18 @@ pub fn write_report(out: &Path) -> Result<ReportFiles, String> {
         }
     }
 
-    let title = manifest.description.clone().unwrap_or_else(|| manifest.sweep.clone());
+    let title = manifest
+        .description
+        .clone()
+        .unwrap_or_else(|| manifest.sweep.clone());
     let missing_note = if missing.is_empty() {
         String::new()
     } else {
-        format!("<p class=\"warn\">{} of {} runs have no results yet.</p>", missing.len(), manifest.runs.len())
+        format!(
+            "<p class=\"warn\">{} of {} runs have no results yet.</p>",
+            missing.len(),
+            manifest.runs.len()
+        )
     };
     let failed = rows.iter().filter(|r| r.status != "ok").count();
     let mut html = String::new();
@@ -500,9 +571,14 @@ document.querySelectorAll("table.sortable th").forEach(function (th) {{
         nrows = rows.len(),
         graphs = graphs.len(),
         inputs = inputs.len(),
-        grid_head = if has_images { "<h2>Images per point</h2>" } else { "" },
+        grid_head = if has_images {
+            "<h2>Images per point</h2>"
+        } else {
+            ""
+        },
     );
     let index = dir.join("index.html");
-    write_atomic(&index, html.as_bytes()).map_err(|e| format!("cannot write {}: {e}", index.display()))?;
+    write_atomic(&index, html.as_bytes())
+        .map_err(|e| format!("cannot write {}: {e}", index.display()))?;
     Ok(ReportFiles { index, plots })
 }

@@ -139,8 +139,15 @@ fn field_of<'a>(doc: &'a Json, field: &str) -> Option<&'a Json> {
     field.split('.').try_fold(doc, |d, k| d.get(k))
 }
 
-fn string_output(store: &Store, report: &RunReport, node: &str, port: &str) -> Result<String, String> {
-    let n = report.node(node).ok_or_else(|| format!("collect: no node `{node}` in the graph"))?;
+fn string_output(
+    store: &Store,
+    report: &RunReport,
+    node: &str,
+    port: &str,
+) -> Result<String, String> {
+    let n = report
+        .node(node)
+        .ok_or_else(|| format!("collect: no node `{node}` in the graph"))?;
     let hash = n
         .outputs
         .iter()
@@ -279,7 +286,10 @@ pub fn run_sweep(
         let row = match load_run(&texts[gi], &entry.file, registry, &run.overrides) {
             Err(errs) => failed_row(
                 run,
-                errs.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "),
+                errs.iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join("; "),
             ),
             Ok(g) if g.source_hash.to_hex() != run.graph_hash => failed_row(
                 run,
@@ -309,7 +319,10 @@ pub fn run_sweep(
                     let report = execute(&g, store, &exec, &SilentReporter);
                     row_of(sweep, store, run, &report, &opts.out)
                 } else {
-                    failed_row(run, format!("targets not in the graph: {}", missing.join(", ")))
+                    failed_row(
+                        run,
+                        format!("targets not in the graph: {}", missing.join(", ")),
+                    )
                 }
             }
         };
@@ -448,16 +461,30 @@ pub fn metric_columns(rows: &[Row]) -> Vec<String> {
 #[must_use]
 pub fn results_csv(manifest: &Manifest, rows: &[Row]) -> String {
     let metrics = metric_columns(rows);
-    let mut head: Vec<String> = ["run", "graph", "input", "point"].map(String::from).to_vec();
+    let mut head: Vec<String> = ["run", "graph", "input", "point"]
+        .map(String::from)
+        .to_vec();
     head.extend(manifest.columns.iter().cloned());
     head.extend(metrics.iter().cloned());
     head.extend(
-        ["wall_ms", "node_ms", "computed", "cached", "status", "record", "error"].map(String::from),
+        [
+            "wall_ms", "node_ms", "computed", "cached", "status", "record", "error",
+        ]
+        .map(String::from),
     );
-    let mut out = head.iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",");
+    let mut out = head
+        .iter()
+        .map(|h| csv_field(h))
+        .collect::<Vec<_>>()
+        .join(",");
     out.push('\n');
     for r in rows {
-        let mut cells = vec![r.run.clone(), r.graph.clone(), r.input.clone(), r.point.to_string()];
+        let mut cells = vec![
+            r.run.clone(),
+            r.graph.clone(),
+            r.input.clone(),
+            r.point.to_string(),
+        ];
         cells.extend(manifest.columns.iter().map(|c| json_cell(r.params.get(c))));
         cells.extend(metrics.iter().map(|c| json_cell(r.metrics.get(c))));
         cells.push(format!("{:.3}", r.wall_ms));
@@ -467,7 +494,13 @@ pub fn results_csv(manifest: &Manifest, rows: &[Row]) -> String {
         cells.push(r.status.clone());
         cells.push(r.record.clone().unwrap_or_default());
         cells.push(r.error.clone().unwrap_or_default());
-        out.push_str(&cells.iter().map(|c| csv_field(c)).collect::<Vec<_>>().join(","));
+        out.push_str(
+            &cells
+                .iter()
+                .map(|c| csv_field(c))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
         out.push('\n');
     }
     out
@@ -501,7 +534,10 @@ pub fn write_results(out: &Path, manifest: &Manifest) -> Result<Results, String>
         "rows": rows,
     });
     let bytes = serde_json::to_vec_pretty(&json).map_err(|e| e.to_string())?;
-    for (name, b) in [("results.csv", csv.as_bytes()), ("results.json", &bytes[..])] {
+    for (name, b) in [
+        ("results.csv", csv.as_bytes()),
+        ("results.json", &bytes[..]),
+    ] {
         let p = out.join(name);
         write_atomic(&p, b).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
     }

@@ -191,10 +191,18 @@ const TOP_FIELDS: [&str; 8] = [
 /// Every problem found, each at its file, line and column.
 pub fn load_sweep(path: &Path) -> Result<Sweep, Vec<GraphError>> {
     let label = path.display().to_string();
-    let bytes = std::fs::read(path)
-        .map_err(|e| vec![file_error(&label, format!("cannot read the sweep file: {e}"))])?;
-    let src = String::from_utf8(bytes)
-        .map_err(|_| vec![file_error(&label, "the sweep file is not UTF-8 text".into())])?;
+    let bytes = std::fs::read(path).map_err(|e| {
+        vec![file_error(
+            &label,
+            format!("cannot read the sweep file: {e}"),
+        )]
+    })?;
+    let src = String::from_utf8(bytes).map_err(|_| {
+        vec![file_error(
+            &label,
+            "the sweep file is not UTF-8 text".into(),
+        )]
+    })?;
     let base = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -224,9 +232,7 @@ pub fn parse_sweep(src: &str, label: &str, base_dir: &Path) -> Result<Sweep, Vec
         }
     };
     let fields = match &root.value {
-        Value::Struct { name, fields } if name.as_ref().is_none_or(|n| n.name == "Sweep") => {
-            fields
-        }
+        Value::Struct { name, fields } if name.as_ref().is_none_or(|n| n.name == "Sweep") => fields,
         _ => {
             cx.error(
                 root.span,
@@ -273,7 +279,9 @@ pub fn parse_sweep(src: &str, label: &str, base_dir: &Path) -> Result<Sweep, Vec
                         if key.as_str().is_none() {
                             cx.error(key.span, "a node id is a string: \"id\": (kind: …)");
                         }
-                        sweep.add.push(cx.text(Span::new(key.span.start, val.span.end)));
+                        sweep
+                            .add
+                            .push(cx.text(Span::new(key.span.start, val.span.end)));
                     }
                 }
                 _ => cx.error(v.span, "`add` is a map of nodes: {\"id\": (kind: …), …}"),
@@ -295,7 +303,10 @@ pub fn parse_sweep(src: &str, label: &str, base_dir: &Path) -> Result<Sweep, Vec
         }
     }
     if !seen_graphs || sweep.graphs.is_empty() {
-        cx.error(root.span, "a sweep needs `graphs: [Graph(name: …, file: …)]`");
+        cx.error(
+            root.span,
+            "a sweep needs `graphs: [Graph(name: …, file: …)]`",
+        );
     }
     let mut names: Vec<&str> = Vec::new();
     for (g, span) in sweep.graphs.iter().zip(&sweep.graph_spans) {
@@ -315,7 +326,10 @@ fn string(cx: &mut Cx, n: &Node) -> Option<String> {
     match &n.value {
         Value::Str(s) => Some(s.clone()),
         other => {
-            cx.error(n.span, format!("expected a string, found {}", other.describe()));
+            cx.error(
+                n.span,
+                format!("expected a string, found {}", other.describe()),
+            );
             None
         }
     }
@@ -325,14 +339,21 @@ fn list<T>(cx: &mut Cx, n: &Node, mut item: impl FnMut(&mut Cx, &Node) -> Option
     match &n.value {
         Value::List(items) => items.iter().filter_map(|i| item(cx, i)).collect(),
         other => {
-            cx.error(n.span, format!("expected a list, found {}", other.describe()));
+            cx.error(
+                n.span,
+                format!("expected a list, found {}", other.describe()),
+            );
             Vec::new()
         }
     }
 }
 
 /// The name and fields of `Name(f: v, …)`.
-fn named<'a>(cx: &mut Cx, n: &'a Node, what: &str) -> Option<(String, Vec<(String, Span, &'a Node)>)> {
+fn named<'a>(
+    cx: &mut Cx,
+    n: &'a Node,
+    what: &str,
+) -> Option<(String, Vec<(String, Span, &'a Node)>)> {
     match &n.value {
         Value::Struct {
             name: Some(name),
@@ -345,7 +366,10 @@ fn named<'a>(cx: &mut Cx, n: &'a Node, what: &str) -> Option<(String, Vec<(Strin
                 .collect(),
         )),
         other => {
-            cx.error(n.span, format!("expected {what}, found {}", other.describe()));
+            cx.error(
+                n.span,
+                format!("expected {what}, found {}", other.describe()),
+            );
             None
         }
     }
@@ -373,7 +397,10 @@ fn fields_of<'a>(
                     .unwrap_or_default();
                 cx.error(
                     *ks,
-                    format!("`{kind}` has no field `{k}`{hint}; it has {}", all.join(", ")),
+                    format!(
+                        "`{kind}` has no field `{k}`{hint}; it has {}",
+                        all.join(", ")
+                    ),
                 );
                 ok = false;
             }
@@ -404,7 +431,11 @@ fn param_name(cx: &mut Cx, n: &Node) -> Option<String> {
 }
 
 /// `{"node.param": value, …}` → (name, RON text of the value).
-fn set_map(cx: &mut Cx, n: &Node, value: impl Fn(&mut Cx, &Node) -> Option<String>) -> Vec<(String, String)> {
+fn set_map(
+    cx: &mut Cx,
+    n: &Node,
+    value: impl Fn(&mut Cx, &Node) -> Option<String>,
+) -> Vec<(String, String)> {
     match &n.value {
         Value::Map(entries) => entries
             .iter()
@@ -414,7 +445,10 @@ fn set_map(cx: &mut Cx, n: &Node, value: impl Fn(&mut Cx, &Node) -> Option<Strin
         other => {
             cx.error(
                 n.span,
-                format!("expected a map {{\"node.param\": value}}, found {}", other.describe()),
+                format!(
+                    "expected a map {{\"node.param\": value}}, found {}",
+                    other.describe()
+                ),
             );
             Vec::new()
         }
@@ -425,21 +459,42 @@ fn graphs(cx: &mut Cx, n: &Node, base: &Path) -> Vec<(GraphEntry, Span)> {
     list(cx, n, |cx, item| {
         let (name, fields) = named(cx, item, "`Graph(name: …, file: …)`")?;
         if name != "Graph" {
-            cx.error(item.span, format!("expected `Graph(name: …, file: …)`, found `{name}(…)`"));
+            cx.error(
+                item.span,
+                format!("expected `Graph(name: …, file: …)`, found `{name}(…)`"),
+            );
             return None;
         }
-        let f = fields_of(cx, "Graph", item.span, &fields, &["name", "file"], &["set", "axes"])?;
+        let f = fields_of(
+            cx,
+            "Graph",
+            item.span,
+            &fields,
+            &["name", "file"],
+            &["set", "axes"],
+        )?;
         let gname = string(cx, get(&f, "name")?)?;
-        if gname.is_empty() || !gname.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
-            cx.error(get(&f, "name")?.span, format!("graph name `{gname}`: use letters, digits, `_` and `-`"));
+        if gname.is_empty()
+            || !gname
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            cx.error(
+                get(&f, "name")?.span,
+                format!("graph name `{gname}`: use letters, digits, `_` and `-`"),
+            );
             return None;
         }
         let file_node = get(&f, "file")?;
         let file = base.join(string(cx, file_node)?);
         if !file.is_file() {
-            cx.error(file_node.span, format!("graph file {} does not exist", file.display()));
+            cx.error(
+                file_node.span,
+                format!("graph file {} does not exist", file.display()),
+            );
         }
-        let set = get(&f, "set").map_or_else(Vec::new, |s| set_map(cx, s, |cx, v| Some(cx.text(v.span))));
+        let set =
+            get(&f, "set").map_or_else(Vec::new, |s| set_map(cx, s, |cx, v| Some(cx.text(v.span))));
         let axes = get(&f, "axes").map_or_else(Vec::new, |a| list(cx, a, axis));
         Some((
             GraphEntry {
@@ -458,7 +513,11 @@ fn patterns(cx: &mut Cx, n: &Node) -> Vec<(String, Span)> {
 }
 
 fn inputs_item(cx: &mut Cx, item: &Node) -> Option<InputSpec> {
-    let (name, fields) = named(cx, item, "`Files(set: …, files: […])` or `Samples(set: {…}, samples: […])`")?;
+    let (name, fields) = named(
+        cx,
+        item,
+        "`Files(set: …, files: […])` or `Samples(set: {…}, samples: […])`",
+    )?;
     match name.as_str() {
         "Files" => {
             let f = fields_of(cx, "Files", item.span, &fields, &["set", "files"], &[])?;
@@ -476,7 +535,10 @@ fn inputs_item(cx: &mut Cx, item: &Node) -> Option<InputSpec> {
             })
         }
         other => {
-            cx.error(item.span, format!("unknown input `{other}`: use `Files(…)` or `Samples(…)`"));
+            cx.error(
+                item.span,
+                format!("unknown input `{other}`: use `Files(…)` or `Samples(…)`"),
+            );
             None
         }
     }
@@ -487,7 +549,10 @@ fn number(cx: &mut Cx, n: &Node) -> Option<(f64, bool)> {
         Value::Int(i) => Some((*i as f64, true)),
         Value::Float(f) if f.is_finite() => Some((*f, false)),
         other => {
-            cx.error(n.span, format!("expected a finite number, found {}", other.describe()));
+            cx.error(
+                n.span,
+                format!("expected a finite number, found {}", other.describe()),
+            );
             None
         }
     }
@@ -535,7 +600,11 @@ fn axis(cx: &mut Cx, item: &Node) -> Option<Axis> {
             .collect();
         return Some(Axis { columns, values });
     }
-    let (name, fields) = named(cx, item, "an axis: `List(…)`, `Range(…)`, `Seeds(…)` or `Zip([…])`")?;
+    let (name, fields) = named(
+        cx,
+        item,
+        "an axis: `List(…)`, `Range(…)`, `Seeds(…)` or `Zip([…])`",
+    )?;
     match name.as_str() {
         "List" => {
             let f = fields_of(cx, "List", item.span, &fields, &["set", "values"], &[])?;
@@ -551,26 +620,43 @@ fn axis(cx: &mut Cx, item: &Node) -> Option<Axis> {
             })
         }
         "Range" => {
-            let f = fields_of(cx, "Range", item.span, &fields, &["set", "from", "to", "step"], &[])?;
+            let f = fields_of(
+                cx,
+                "Range",
+                item.span,
+                &fields,
+                &["set", "from", "to", "step"],
+                &[],
+            )?;
             let set = param_name(cx, get(&f, "set")?)?;
             let (from, fi) = number(cx, get(&f, "from")?)?;
             let (to, ti) = number(cx, get(&f, "to")?)?;
             let step_node = get(&f, "step")?;
             let (step, si) = number(cx, step_node)?;
             if step <= 0.0 || to < from {
-                cx.error(step_node.span, "a range goes from `from` up to `to` (inclusive) by a positive `step`");
+                cx.error(
+                    step_node.span,
+                    "a range goes from `from` up to `to` (inclusive) by a positive `step`",
+                );
                 return None;
             }
             let n = ((to - from) / step + 1e-9).floor() as usize + 1;
             if n > MAX_AXIS_VALUES {
-                cx.error(item.span, format!("this range has {n} values; at most {MAX_AXIS_VALUES}"));
+                cx.error(
+                    item.span,
+                    format!("this range has {n} values; at most {MAX_AXIS_VALUES}"),
+                );
                 return None;
             }
             let ints = fi && ti && si;
             let vals: Vec<String> = (0..n)
                 .map(|i| {
                     let v = from + i as f64 * step;
-                    if ints { format!("{}", v.round() as i64) } else { float_text(v) }
+                    if ints {
+                        format!("{}", v.round() as i64)
+                    } else {
+                        float_text(v)
+                    }
                 })
                 .collect();
             Some(Axis {
@@ -579,19 +665,33 @@ fn axis(cx: &mut Cx, item: &Node) -> Option<Axis> {
             })
         }
         "Seeds" => {
-            let f = fields_of(cx, "Seeds", item.span, &fields, &["set", "count"], &["start"])?;
+            let f = fields_of(
+                cx,
+                "Seeds",
+                item.span,
+                &fields,
+                &["set", "count"],
+                &["start"],
+            )?;
             let set = param_name(cx, get(&f, "set")?)?;
             let count_node = get(&f, "count")?;
             let count = match count_node.value {
                 Value::Int(c) if (1..=MAX_AXIS_VALUES as i128).contains(&c) => c as u64,
                 _ => {
-                    cx.error(count_node.span, format!("`count`: an integer, 1 to {MAX_AXIS_VALUES}"));
+                    cx.error(
+                        count_node.span,
+                        format!("`count`: an integer, 1 to {MAX_AXIS_VALUES}"),
+                    );
                     return None;
                 }
             };
             let start = match get(&f, "start").map(|s| (&s.value, s.span)) {
                 None => 0,
-                Some((Value::Int(s), _)) if *s >= 0 && *s <= i128::from(u64::MAX) - i128::from(count) => *s as u64,
+                Some((Value::Int(s), _))
+                    if *s >= 0 && *s <= i128::from(u64::MAX) - i128::from(count) =>
+                {
+                    *s as u64
+                }
                 Some((_, span)) => {
                     cx.error(span, "`start`: a non-negative integer");
                     return None;
@@ -599,27 +699,45 @@ fn axis(cx: &mut Cx, item: &Node) -> Option<Axis> {
             };
             Some(Axis {
                 columns: vec![set],
-                values: (start..start + count).map(|s| vec![s.to_string()]).collect(),
+                values: (start..start + count)
+                    .map(|s| vec![s.to_string()])
+                    .collect(),
             })
         }
         other => {
-            cx.error(item.span, format!("unknown axis `{other}`: use `List`, `Range`, `Seeds` or `Zip`"));
+            cx.error(
+                item.span,
+                format!("unknown axis `{other}`: use `List`, `Range`, `Seeds` or `Zip`"),
+            );
             None
         }
     }
 }
 
 fn collect_item(cx: &mut Cx, item: &Node) -> Option<Collect> {
-    let (name, fields) = named(cx, item, "`Json(node: …, port: …)`, `Times(nodes: […])` or `Images(files: […])`")?;
+    let (name, fields) = named(
+        cx,
+        item,
+        "`Json(node: …, port: …)`, `Times(nodes: […])` or `Images(files: […])`",
+    )?;
     let strings = |cx: &mut Cx, n: Option<&Node>| n.map_or_else(Vec::new, |n| list(cx, n, string));
     match name.as_str() {
         "Json" => {
-            let f = fields_of(cx, "Json", item.span, &fields, &["node", "port"], &["fields", "prefix"])?;
+            let f = fields_of(
+                cx,
+                "Json",
+                item.span,
+                &fields,
+                &["node", "port"],
+                &["fields", "prefix"],
+            )?;
             Some(Collect::Json {
                 node: string(cx, get(&f, "node")?)?,
                 port: string(cx, get(&f, "port")?)?,
                 fields: strings(cx, get(&f, "fields")),
-                prefix: get(&f, "prefix").and_then(|p| string(cx, p)).unwrap_or_default(),
+                prefix: get(&f, "prefix")
+                    .and_then(|p| string(cx, p))
+                    .unwrap_or_default(),
             })
         }
         "Times" => {
@@ -635,7 +753,10 @@ fn collect_item(cx: &mut Cx, item: &Node) -> Option<Collect> {
             })
         }
         other => {
-            cx.error(item.span, format!("unknown collect `{other}`: use `Json`, `Times` or `Images`"));
+            cx.error(
+                item.span,
+                format!("unknown collect `{other}`: use `Json`, `Times` or `Images`"),
+            );
             None
         }
     }
@@ -644,10 +765,20 @@ fn collect_item(cx: &mut Cx, item: &Node) -> Option<Collect> {
 fn prepare(cx: &mut Cx, n: &Node, base: &Path) -> Option<Prepare> {
     let (name, fields) = named(cx, n, "`StrokeBench(dir: …, count: …, size: …)`")?;
     if name != "StrokeBench" {
-        cx.error(n.span, format!("unknown prepare step `{name}`: use `StrokeBench(…)`"));
+        cx.error(
+            n.span,
+            format!("unknown prepare step `{name}`: use `StrokeBench(…)`"),
+        );
         return None;
     }
-    let f = fields_of(cx, "StrokeBench", n.span, &fields, &["dir", "count", "size"], &["seed", "sets"])?;
+    let f = fields_of(
+        cx,
+        "StrokeBench",
+        n.span,
+        &fields,
+        &["dir", "count", "size"],
+        &["seed", "sets"],
+    )?;
     let int = |cx: &mut Cx, node: &Node, lo: i128, hi: i128| match node.value {
         Value::Int(v) if (lo..=hi).contains(&v) => Some(v),
         _ => {
@@ -670,7 +801,13 @@ fn prepare(cx: &mut Cx, n: &Node, base: &Path) -> Option<Prepare> {
 /// Keeps the characters safe in a folder name.
 pub(crate) fn sanitize(s: &str) -> String {
     s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -700,14 +837,19 @@ impl Sweep {
                     }
                 };
                 if matches.is_empty() {
-                    cx.error(*span, format!("`{pat}` matches nothing (looked in {})", full.display()));
+                    cx.error(
+                        *span,
+                        format!("`{pat}` matches nothing (looked in {})", full.display()),
+                    );
                     continue;
                 }
                 for m in matches {
                     let abs = std::path::absolute(&m).unwrap_or(m.clone());
                     let stem = |p: &Path| {
-                        p.file_stem()
-                            .map_or_else(|| "input".to_string(), |s| s.to_string_lossy().into_owned())
+                        p.file_stem().map_or_else(
+                            || "input".to_string(),
+                            |s| s.to_string_lossy().into_owned(),
+                        )
                     };
                     let (name, set) = match spec {
                         InputSpec::Files { set, .. } => {
@@ -721,17 +863,22 @@ impl Sweep {
                                 continue;
                             }
                             let parent = abs.parent().map_or_else(String::new, |p| {
-                                p.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+                                p.file_name()
+                                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
                             });
                             let name = sanitize(&format!(
                                 "{parent}.{}",
-                                abs.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+                                abs.file_name()
+                                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
                             ));
                             let mut v = Vec::new();
                             for (param, file) in set {
                                 let p = abs.join(file);
                                 if !p.exists() {
-                                    cx.error(*span, format!("sample {} has no `{file}`", abs.display()));
+                                    cx.error(
+                                        *span,
+                                        format!("sample {} has no `{file}`", abs.display()),
+                                    );
                                 }
                                 v.push((param.clone(), p));
                             }
