@@ -299,15 +299,10 @@ pub fn run_sweep(
                 ),
             ),
             Ok(g) => {
-                let mut idx = Vec::new();
-                let mut missing = Vec::new();
-                for t in &targets {
-                    match g.index_of(t) {
-                        Some(i) => idx.push(i),
-                        None => missing.push(t.clone()),
-                    }
-                }
-                if missing.is_empty() {
+                // A target this graph lacks (the floor has no `save_regions`) is not asked
+                // of it; none at all would mean the whole graph, so that is an error.
+                let idx: Vec<usize> = targets.iter().filter_map(|t| g.index_of(t)).collect();
+                if targets.is_empty() || !idx.is_empty() {
                     let exec = ExecOptions {
                         jobs: opts.jobs,
                         runs_dir: Some(runs_dir.clone()),
@@ -321,7 +316,10 @@ pub fn run_sweep(
                 } else {
                     failed_row(
                         run,
-                        format!("targets not in the graph: {}", missing.join(", ")),
+                        format!(
+                            "none of the targets is in the graph: {}",
+                            targets.join(", ")
+                        ),
                     )
                 }
             }

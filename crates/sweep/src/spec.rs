@@ -127,7 +127,7 @@ pub struct Sweep {
     pub collect: Vec<Collect>,
     /// Nodes added to every graph (`"id": (kind: …)` texts), e.g. a truth loader and a scorer.
     pub add: Vec<String>,
-    /// Evaluate only these nodes and what they need; empty: every node.
+    /// Evaluate only these nodes and what they need (those a graph has); empty: every node.
     pub targets: Vec<String>,
     /// Made before the inputs are listed.
     pub prepare: Option<Prepare>,
