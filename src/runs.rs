@@ -283,7 +283,9 @@ pub fn diff_records(a: &Json, b: &Json) -> Vec<String> {
                 }
             }
         }
-        if x["status"] != y["status"] {
+        // computed vs cached is how the cache stood, not a difference of the runs.
+        let ran = |s: &Json| s == "computed" || s == "cached";
+        if x["status"] != y["status"] && !(ran(&x["status"]) && ran(&y["status"])) {
             out.push(format!(
                 "node `{id}`: status {} → {}",
                 x["status"], y["status"]

@@ -356,7 +356,11 @@ pub fn evaluate_matched(
     let pairs = greedy_matches(candidates);
     let matches = pairs.len();
 
-    let iou_sum: f64 = best_for_true.values().map(|b| b.iou()).sum();
+    // Summed in id order: a HashMap's order differs between processes, and so would the
+    // last bits of the sum (the same strokes must score the same on every machine).
+    let mut ious: Vec<(u32, f64)> = best_for_true.iter().map(|(t, b)| (*t, b.iou())).collect();
+    ious.sort_unstable_by_key(|x| x.0);
+    let iou_sum: f64 = ious.iter().map(|x| x.1).sum();
     let hit: u64 = best_for_true.values().map(|b| b.inter).sum();
     let true_pixels: u64 = true_area.values().sum();
 
@@ -374,7 +378,11 @@ pub fn evaluate_matched(
                 (sum / n as f64, 1)
             }
         })
-        .reduce(|| (0.0, 0usize), |a, b| (a.0 + b.0, a.1 + b.1));
+        // Collected in stroke order and summed in that order: a parallel reduce would add
+        // in an order that depends on the thread count.
+        .collect::<Vec<(f64, usize)>>()
+        .into_iter()
+        .fold((0.0, 0usize), |a, b| (a.0 + b.0, a.1 + b.1));
 
     let precision = ratio(matches as f64, n as f64);
     let recall = ratio(matches as f64, m as f64);
