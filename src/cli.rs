@@ -54,6 +54,10 @@ pub enum Command {
     /// runs graphs on them and prints valid / detection rate, mIoU and F1@0.5 per set and
     /// graph, with JSON, CSV and contact sheets in the out folder.
     BenchStrokes(crate::bench_strokes::BenchArgs),
+    /// A local web page to tweak the graph live: the graph with live node states, parameter
+    /// controls that rewrite the graph file, the outputs, the relief in 3D and a cue editor
+    /// (served on 127.0.0.1 with a random token in the printed URL).
+    Studio(StudioArgs),
     /// Inspect or trim the cache.
     Cache {
         /// What to do with the cache.
@@ -110,6 +114,23 @@ pub struct WatchArgs {
     /// Exit when nothing changed for this many seconds (for scripts and tests).
     #[arg(long, hide = true)]
     pub max_idle_s: Option<f64>,
+}
+
+/// Arguments of `studio`.
+#[derive(Args, Debug, Clone)]
+pub struct StudioArgs {
+    /// Graph, cache and job options.
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Port on 127.0.0.1 (0: any free port).
+    #[arg(long, default_value_t = 8765)]
+    pub port: u16,
+    /// Open the page in the default browser.
+    #[arg(long)]
+    pub open: bool,
+    /// Quiet time, in milliseconds, that ends a burst of file events.
+    #[arg(long, default_value_t = 100)]
+    pub debounce_ms: u64,
 }
 
 /// Arguments of `eval`.
@@ -174,6 +195,7 @@ pub fn main_with(cli: Cli, registry: &Registry) -> i32 {
         Command::TrainEdges(a) => crate::train_edges::cmd_train_edges(&a),
         Command::TrainMerge(a) => crate::train_merge::cmd_train_merge(&a),
         Command::BenchStrokes(a) => crate::bench_strokes::cmd_bench_strokes(&a, registry),
+        Command::Studio(a) => cmd_studio(&a, registry),
         Command::Cache { command } => cmd_cache(command),
     }
 }
@@ -271,23 +293,42 @@ fn cmd_run(a: &RunArgs, registry: &Registry) -> i32 {
     if report.ok() { 0 } else { 1 }
 }
 
-fn cmd_watch(a: &WatchArgs, registry: &Registry) -> i32 {
-    let r = &a.run;
-    let store = match open_store(
-        &r.cache
-            .clone()
-            .unwrap_or_else(|| default_cache(&r.graph.graph)),
-    ) {
+fn cmd_studio(a: &StudioArgs, registry: &Registry) -> i32 {
+    let (store, exec) = match watch_setup(&a.run, registry) {
         Ok(s) => s,
         Err(c) => return c,
     };
+    let opts = relievo_studio::StudioOptions {
+        watch: WatchOptions {
+            graph: a.run.graph.graph.clone(),
+            overrides: a.run.graph.set.clone(),
+            exec,
+            debounce: Duration::from_millis(a.debounce_ms),
+            max_idle: None,
+        },
+        port: a.port,
+        open: a.open,
+    };
+    match relievo_studio::serve(&opts, registry, &store) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
+    }
+}
+
+/// The cache and the execution options of a watching command (`watch`, `studio`).
+fn watch_setup(r: &RunArgs, registry: &Registry) -> Result<(Store, ExecOptions), i32> {
+    let store = open_store(
+        &r.cache
+            .clone()
+            .unwrap_or_else(|| default_cache(&r.graph.graph)),
+    )?;
     // Targets and the run-record directory do not depend on the graph's content.
     let probe = load(&r.graph.graph, registry, &r.graph.set);
     let exec = match &probe {
-        Ok(g) => match exec_options(r, g) {
-            Ok(o) => o,
-            Err(c) => return c,
-        },
+        Ok(g) => exec_options(r, g)?,
         Err(_) => ExecOptions {
             jobs: jobs(r.jobs),
             runs_dir: (!r.no_record)
@@ -297,6 +338,15 @@ fn cmd_watch(a: &WatchArgs, registry: &Registry) -> i32 {
             overrides: r.graph.set.iter().map(ToString::to_string).collect(),
             ..ExecOptions::default()
         },
+    };
+    Ok((store, exec))
+}
+
+fn cmd_watch(a: &WatchArgs, registry: &Registry) -> i32 {
+    let r = &a.run;
+    let (store, exec) = match watch_setup(r, registry) {
+        Ok(s) => s,
+        Err(c) => return c,
     };
     let opts = WatchOptions {
         graph: r.graph.graph.clone(),
