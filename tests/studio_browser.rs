@@ -313,7 +313,12 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
     assert_ne!(std::fs::read(&height).unwrap(), height_before, "depth_mm changed the heights");
 
     // No console errors, and every edit showed on the page within a second of its run.
-    assert_eq!(r["consoleErrors"], serde_json::json!([]), "console errors");
+    // The one refused edit (step 2's 422) is the only failed request Chromium logs.
+    let errors: Vec<&str> = r["consoleErrors"].as_array().unwrap().iter().filter_map(|e| e.as_str()).collect();
+    let (refused, others): (Vec<&str>, Vec<&str>) =
+        errors.iter().partition(|e| e.contains("status of 422"));
+    assert_eq!(refused.len(), 1, "{errors:?}");
+    assert!(others.is_empty(), "console errors: {others:?}");
     let timings = r["timings"].as_array().unwrap();
     assert!(timings.len() >= 6, "{timings:?}");
     for t in timings {

@@ -27,7 +27,9 @@ async function main() {
     page.on('pageerror', (e) => out.consoleErrors.push(`pageerror: ${e.message}`));
     page.on('requestfailed', (r) => {
       // An EventSource torn down when the browser closes is not a page error.
-      if (!r.url().includes('/api/events')) out.consoleErrors.push(`request failed: ${r.url()} ${r.failure()?.errorText}`);
+      // A load the page itself cancelled (a newer relief replacing one in flight) is not one.
+      const why = r.failure()?.errorText;
+      if (!r.url().includes('/api/events') && why !== 'net::ERR_ABORTED') out.consoleErrors.push(`request failed: ${r.url()} ${why}`);
     });
     await page.goto(url, { waitUntil: 'load' });
     // The graph, its outputs, the relief and the stroke overlay are shown.
