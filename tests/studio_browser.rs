@@ -67,7 +67,9 @@ fn raw(port: u16, request: &str) -> (u16, String) {
 fn get(port: u16, target: &str, extra: &str) -> (u16, String) {
     raw(
         port,
-        &format!("GET {target} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n{extra}Connection: close\r\n\r\n"),
+        &format!(
+            "GET {target} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n{extra}Connection: close\r\n\r\n"
+        ),
     )
 }
 
@@ -109,7 +111,8 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
         puppeteer(),
     );
     let (Some(node), Some(chromium), Some(pptr)) = (node, chromium, pptr) else {
-        let msg = "studio browser test needs node, chromium and puppeteer-core (.ci/run installs them)";
+        let msg =
+            "studio browser test needs node, chromium and puppeteer-core (.ci/run installs them)";
         assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}");
         eprintln!("skipped: {msg}");
         return;
@@ -136,7 +139,14 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
     let cues_before = std::fs::read_to_string(&cue_path).unwrap();
 
     let mut child = Command::new(env!("CARGO_BIN_EXE_relievo"))
-        .args(["studio", "graphs/relief_cues_demo.ron", "--port", "0", "--jobs", "2"])
+        .args([
+            "studio",
+            "graphs/relief_cues_demo.ron",
+            "--port",
+            "0",
+            "--jobs",
+            "2",
+        ])
         .env_remove("RELIEVO_CACHE")
         .current_dir(root)
         .stdout(Stdio::piped())
@@ -177,7 +187,11 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
     let port: u16 = url[17..].split('/').next().unwrap().parse().unwrap();
     let token = url.split("token=").nth(1).unwrap().to_string();
     assert!(token.len() >= 32, "{token}");
-    assert!(log.iter().any(|l| l.starts_with("pass 1:") && l.contains(" 0 failed")), "{log:#?}");
+    assert!(
+        log.iter()
+            .any(|l| l.starts_with("pass 1:") && l.contains(" 0 failed")),
+        "{log:#?}"
+    );
 
     // Token and traversal, as raw requests.
     let auth = format!("X-Relievo-Token: {token}\r\n");
@@ -187,10 +201,15 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
     assert_eq!(get(port, "/api/graph", &auth).0, 200);
     let (code, page) = get(port, &format!("/?token={token}"), "");
     assert_eq!(code, 200);
-    assert!(page.contains("relievo studio") && page.contains("Set-Cookie"), "{page}");
+    assert!(
+        page.contains("relievo studio") && page.contains("Set-Cookie"),
+        "{page}"
+    );
     let foreign = raw(
         port,
-        &format!("GET /?token={token} HTTP/1.1\r\nHost: evil.example:{port}\r\nConnection: close\r\n\r\n"),
+        &format!(
+            "GET /?token={token} HTTP/1.1\r\nHost: evil.example:{port}\r\nConnection: close\r\n\r\n"
+        ),
     );
     assert_eq!(foreign.0, 403);
     for target in [
@@ -206,7 +225,12 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
     }
     // A file that is not a declared output is not served, even by a plain name.
     assert_eq!(
-        get(port, &format!("/api/file?node=save_strokes&param=dir&name=.hidden&token={token}"), "").0,
+        get(
+            port,
+            &format!("/api/file?node=save_strokes&param=dir&name=.hidden&token={token}"),
+            ""
+        )
+        .0,
         403
     );
     let body = r#"{"node":"relief","param":"depth_mm","value":"9"}"#;
@@ -256,12 +280,28 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
     let r: serde_json::Value = serde_json::from_str(result).unwrap();
     eprintln!("browser: {}", serde_json::to_string_pretty(&r).unwrap());
     eprintln!("studio: {studio_log:#?}");
-    assert!(out.status.success() && r.get("error").is_none(), "{r:#}\n{stderr}");
+    assert!(
+        out.status.success() && r.get("error").is_none(),
+        "{r:#}\n{stderr}"
+    );
     let s = &r["steps"];
 
     // The page drew every node and the relief.compose panel.
-    let ids: Vec<&str> = s["nodes"].as_array().unwrap().iter().filter_map(|v| v.as_str()).collect();
-    for id in ["synth", "inflation", "relief", "mesh", "glb", "save_preview", "save_strokes"] {
+    let ids: Vec<&str> = s["nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|v| v.as_str())
+        .collect();
+    for id in [
+        "synth",
+        "inflation",
+        "relief",
+        "mesh",
+        "glb",
+        "save_preview",
+        "save_strokes",
+    ] {
         assert!(ids.contains(&id), "{id} missing from the diagram: {ids:?}");
     }
     assert_eq!(s["panelKind"], "relief.compose");
@@ -274,11 +314,17 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
         graph_before.replacen("params: (depth_mm: 8,", "params: (depth_mm: 12,", 1)
     );
     assert_ne!(graph_after, graph_before);
-    assert_eq!(s["previewChanged"], true, "the preview image changed on the page");
+    assert_eq!(
+        s["previewChanged"], true,
+        "the preview image changed on the page"
+    );
     assert_ne!(std::fs::read(&preview).unwrap(), preview_before);
     // The refused value came back as `relievo check`'s located error.
     let bad = s["badValueError"].as_str().unwrap();
-    assert!(bad.contains("relief_cues_demo.ron:") && bad.contains("depth_mm"), "{bad}");
+    assert!(
+        bad.contains("relief_cues_demo.ron:") && bad.contains("depth_mm"),
+        "{bad}"
+    );
 
     // Cues: the slope cue placed at the drag's start with an upward slope, then moved by a
     // pixel; the curvature cue at the click; both deleted at the end.
@@ -288,33 +334,71 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
     let added = slopes("cuesAdded");
     assert_eq!(added.len(), 3);
     let new = &added[2];
-    assert_eq!((new["x"].as_i64(), new["y"].as_i64()), (Some(sx), Some(sy)), "{new}");
+    assert_eq!(
+        (new["x"].as_i64(), new["y"].as_i64()),
+        (Some(sx), Some(sy)),
+        "{new}"
+    );
     let slope = new["slope"].as_array().unwrap();
-    assert!(slope[1].as_f64().unwrap() < -0.1 && slope[0].as_f64().unwrap().abs() < 0.05, "{new}");
-    assert_eq!(s["heightChanged"], true, "the slope cue changed the height map");
+    assert!(
+        slope[1].as_f64().unwrap() < -0.1 && slope[0].as_f64().unwrap().abs() < 0.05,
+        "{new}"
+    );
+    assert_eq!(
+        s["heightChanged"], true,
+        "the slope cue changed the height map"
+    );
     assert_eq!(s["reliefReloaded"], true);
     let moved = &slopes("cuesMoved")[2];
-    assert_eq!((moved["x"].as_i64(), moved["y"].as_i64()), (Some(sx + 1), Some(sy + 1)));
+    assert_eq!(
+        (moved["x"].as_i64(), moved["y"].as_i64()),
+        (Some(sx + 1), Some(sy + 1))
+    );
     let curved = curvs("cuesCurved");
     assert_eq!(curved.len(), 3);
     assert_eq!(
         (curved[2]["x"].as_i64(), curved[2]["y"].as_i64()),
         (Some(cx), Some(cy))
     );
-    assert_eq!(s["inflateAfterCurvature"]["state"], "computed", "{}", s["inflateAfterCurvature"]);
+    assert_eq!(
+        s["inflateAfterCurvature"]["state"], "computed",
+        "{}",
+        s["inflateAfterCurvature"]
+    );
     assert_eq!(slopes("cuesAfter"), slopes("cuesBefore"));
     assert_eq!(curvs("cuesAfter"), curvs("cuesBefore"));
-    assert_eq!(s["inflateFinal"]["state"], "computed", "{}", s["inflateFinal"]);
+    assert_eq!(
+        s["inflateFinal"]["state"], "computed",
+        "{}",
+        s["inflateFinal"]
+    );
     // The cue file kept its comments and holds the original cues again.
     let cues_after = std::fs::read_to_string(&cue_path).unwrap();
-    let head: String = cues_before.lines().take_while(|l| l.starts_with("//")).collect::<Vec<_>>().join("\n");
+    let head: String = cues_before
+        .lines()
+        .take_while(|l| l.starts_with("//"))
+        .collect::<Vec<_>>()
+        .join("\n");
     assert!(cues_after.starts_with(&head), "{cues_after}");
-    assert!(cues_after.contains("(x: 30, y: 50, slope: (0.6, 0)),"), "{cues_after}");
-    assert_ne!(std::fs::read(&height).unwrap(), height_before, "depth_mm changed the heights");
+    assert!(
+        cues_after.contains("(x: 30, y: 50, slope: (0.6, 0)),"),
+        "{cues_after}"
+    );
+    assert_ne!(
+        std::fs::read(&height).unwrap(),
+        height_before,
+        "depth_mm changed the heights"
+    );
 
-    // No console errors, and every edit showed on the page within a second of its run.
+    // No console errors. The latency from an edit to the pictures shown is printed, not
+    // asserted (speed is measured, never a timed test; see the README's Studio section).
     // The one refused edit (step 2's 422) is the only failed request Chromium logs.
-    let errors: Vec<&str> = r["consoleErrors"].as_array().unwrap().iter().filter_map(|e| e.as_str()).collect();
+    let errors: Vec<&str> = r["consoleErrors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|e| e.as_str())
+        .collect();
     let (refused, others): (Vec<&str>, Vec<&str>) =
         errors.iter().partition(|e| e.contains("status of 422"));
     assert_eq!(refused.len(), 1, "{errors:?}");
@@ -330,7 +414,6 @@ fn studio_edits_parameters_and_cues_in_a_headless_browser() {
             beyond,
             t["what"]
         );
-        assert!(beyond < 1000.0, "{t}");
     }
     drop(studio);
 }

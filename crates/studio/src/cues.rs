@@ -107,7 +107,9 @@ pub fn write(header: &str, cues: &Json) -> Result<String, String> {
     let list = |name: &str| -> Result<&Vec<Json>, String> {
         match cues.get(name) {
             None => Err(format!("missing `{name}`")),
-            Some(v) => v.as_array().ok_or_else(|| format!("`{name}` must be a list")),
+            Some(v) => v
+                .as_array()
+                .ok_or_else(|| format!("`{name}` must be a list")),
         }
     };
     let slopes = list("slopes")?;

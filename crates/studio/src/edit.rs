@@ -87,7 +87,8 @@ pub fn set_param(src: &str, node: &str, param: &str, value: &str) -> Result<Stri
     if !is_field_name(param) {
         return Err(format!("`{param}` is not a parameter name"));
     }
-    let root = relievo_ron::parse(src).map_err(|e| format!("the graph does not parse: {}", e.message))?;
+    let root =
+        relievo_ron::parse(src).map_err(|e| format!("the graph does not parse: {}", e.message))?;
     let entries = node_entries(&root).ok_or("the file is not a `Graph(nodes: {…})`")?;
     let (_, body) = entries
         .iter()
@@ -136,7 +137,8 @@ pub fn set_param(src: &str, node: &str, param: &str, value: &str) -> Result<Stri
 
 fn is_field_name(s: &str) -> bool {
     let mut c = s.chars();
-    c.next().is_some_and(|f| f.is_ascii_alphabetic() || f == '_')
+    c.next()
+        .is_some_and(|f| f.is_ascii_alphabetic() || f == '_')
         && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
 }
 
@@ -200,7 +202,11 @@ Graph(
 
     #[test]
     fn refuses_unknown_nodes_and_odd_names() {
-        assert!(set_param(SRC, "zz", "p", "1").unwrap_err().contains("no node `zz`"));
+        assert!(
+            set_param(SRC, "zz", "p", "1")
+                .unwrap_err()
+                .contains("no node `zz`")
+        );
         assert!(set_param(SRC, "a", "p: 1, q", "1").is_err());
         assert!(set_param("Graph(", "a", "p", "1").is_err());
     }
@@ -215,7 +221,12 @@ Graph(
 
     #[test]
     fn strings_round_trip_through_the_parser() {
-        for s in ["plain", "with \"quotes\" and \\ slashes", "tab\tnew\nline", "é ∇"] {
+        for s in [
+            "plain",
+            "with \"quotes\" and \\ slashes",
+            "tab\tnew\nline",
+            "é ∇",
+        ] {
             let node = relievo_ron::parse(&ron_string(s)).unwrap();
             assert_eq!(node.as_str(), Some(s));
         }

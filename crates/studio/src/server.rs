@@ -37,10 +37,7 @@ const MAX_BODY: u64 = 4 << 20;
 pub fn serve(opts: &StudioOptions, registry: &Registry, store: &Store) -> Result<(), String> {
     let server = Server::http(("127.0.0.1", opts.port))
         .map_err(|e| format!("cannot listen on 127.0.0.1:{}: {e}", opts.port))?;
-    let port = server
-        .server_addr()
-        .to_ip()
-        .map_or(opts.port, |a| a.port());
+    let port = server.server_addr().to_ip().map_or(opts.port, |a| a.port());
     let mut raw = [0u8; 24];
     getrandom::fill(&mut raw).map_err(|e| format!("no random token: {e}"))?;
     let token: String = raw.iter().map(|b| format!("{b:02x}")).collect();
@@ -201,7 +198,6 @@ fn plain_relative(p: &str) -> bool {
     !p.as_os_str().is_empty() && p.components().all(|c| matches!(c, Component::Normal(_)))
 }
 
-
 fn read_body(req: &mut Request) -> Result<Json, Reply> {
     let mut buf = Vec::new();
     if req
@@ -215,7 +211,8 @@ fn read_body(req: &mut Request) -> Result<Json, Reply> {
     if buf.len() as u64 > MAX_BODY {
         return Err(text(413, "413: request body too large\n"));
     }
-    serde_json::from_slice(&buf).map_err(|e| text(400, &format!("400: the body is not JSON: {e}\n")))
+    serde_json::from_slice(&buf)
+        .map_err(|e| text(400, &format!("400: the body is not JSON: {e}\n")))
 }
 
 fn field<'j>(body: &'j Json, name: &str) -> Result<&'j str, Reply> {
@@ -253,7 +250,12 @@ fn node_state(r: &NodeReport) -> Json {
     json!({ "state": state, "ms": r.wall.as_secs_f64() * 1e3, "error": error })
 }
 
-fn pass_json(pass: usize, changed: &[PathBuf], report: Option<&RunReport>, errors: &[Json]) -> Json {
+fn pass_json(
+    pass: usize,
+    changed: &[PathBuf],
+    report: Option<&RunReport>,
+    errors: &[Json],
+) -> Json {
     json!({
         "pass": pass,
         "ok": report.is_some_and(RunReport::ok) && errors.is_empty(),
@@ -481,10 +483,9 @@ impl Studio<'_> {
             }
             Err(errors) => {
                 st.errors = errors.iter().map(error_json).collect();
-                let mut d = st
-                    .last_good
-                    .clone()
-                    .unwrap_or_else(|| json!({ "file": self.graph.display().to_string(), "nodes": [] }));
+                let mut d = st.last_good.clone().unwrap_or_else(
+                    || json!({ "file": self.graph.display().to_string(), "nodes": [] }),
+                );
                 d["states"] = json!(st.nodes);
                 d["errors"] = json!(st.errors);
                 d["pass"] = json!(st.pass);
@@ -494,11 +495,7 @@ impl Studio<'_> {
     }
 
     fn file_entry(&self, node: &str, param: &str, name: Option<&str>, path: &Path) -> Json {
-        let mut url = format!(
-            "/api/file?node={}&param={}",
-            enc(node),
-            enc(param)
-        );
+        let mut url = format!("/api/file?node={}&param={}", enc(node), enc(param));
         if let Some(n) = name {
             url.push_str(&format!("&name={}", enc(n)));
         }
@@ -507,7 +504,10 @@ impl Studio<'_> {
             url.push_str(&format!("&v={v}"));
         }
         let shown = match name {
-            Some(n) => format!("{}/{n}", path.parent().map_or(String::new(), |_| param.to_string())),
+            Some(n) => format!(
+                "{}/{n}",
+                path.parent().map_or(String::new(), |_| param.to_string())
+            ),
             None => path
                 .file_name()
                 .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
@@ -531,7 +531,10 @@ impl Studio<'_> {
                 let overlay = p.join("overlay.png");
                 if overlay.exists() {
                     let mut e = self.file_entry(&n.id, &op.param, Some("overlay.png"), &overlay);
-                    e["name"] = json!(format!("{}/overlay.png", op.path.rsplit('/').next().unwrap_or("")));
+                    e["name"] = json!(format!(
+                        "{}/overlay.png",
+                        op.path.rsplit('/').next().unwrap_or("")
+                    ));
                     out.push(e);
                 }
             } else {
@@ -567,7 +570,10 @@ impl Studio<'_> {
                 .iter()
                 .map(|p| {
                     let value = n.params.json().get(&p.name).cloned().unwrap_or(Json::Null);
-                    let sub = props.and_then(|pr| pr.get(&p.name)).cloned().unwrap_or(Json::Null);
+                    let sub = props
+                        .and_then(|pr| pr.get(&p.name))
+                        .cloned()
+                        .unwrap_or(Json::Null);
                     json!({
                         "name": p.name,
                         "ty": p.ty,
@@ -640,14 +646,23 @@ impl Studio<'_> {
                     })
                 });
                 let image = saver.and_then(|m| {
-                    let op = m.kind.output_paths(&m.params).into_iter().find(|o| o.folder)?;
+                    let op = m
+                        .kind
+                        .output_paths(&m.params)
+                        .into_iter()
+                        .find(|o| o.folder)?;
                     let dir = g.resolve(&op.path);
                     let overlay = dir.join("overlay.png");
                     overlay
                         .exists()
                         .then(|| self.file_entry(&m.id, &op.param, Some("overlay.png"), &overlay))
                 });
-                let cues = n.params.json().get("cues").and_then(Json::as_str).unwrap_or("");
+                let cues = n
+                    .params
+                    .json()
+                    .get("cues")
+                    .and_then(Json::as_str)
+                    .unwrap_or("");
                 json!({
                     "node": n.id,
                     "path": (!cues.is_empty()).then_some(cues),
@@ -680,7 +695,9 @@ impl Studio<'_> {
             let p = g.resolve(&op.path);
             match (op.folder, q.get("name")) {
                 (false, None) => Ok(p),
-                (true, Some(name)) if plain_relative(name) && !name.contains('/') && !name.starts_with('.') => {
+                (true, Some(name))
+                    if plain_relative(name) && !name.contains('/') && !name.starts_with('.') =>
+                {
                     Ok(p.join(name))
                 }
                 _ => Err((403, "not a file of that output".to_string())),
@@ -707,15 +724,28 @@ impl Studio<'_> {
     /// The `relief.inflate` node `node` of the current graph and its cue file path (as written,
     /// relative to the graph's folder), if set.
     fn inflate_node(&self, node: &str) -> Result<Option<String>, Reply> {
-        let g = self
-            .load()
-            .map_err(|_| json_reply(409, &json!({"error": "the graph does not load; fix it first"})))?;
+        let g = self.load().map_err(|_| {
+            json_reply(
+                409,
+                &json!({"error": "the graph does not load; fix it first"}),
+            )
+        })?;
         let n = g
             .index_of(node)
             .map(|i| &g.nodes[i])
             .filter(|n| n.kind.kind == "relief.inflate")
-            .ok_or_else(|| json_reply(404, &json!({"error": format!("no relief.inflate node `{node}`")})))?;
-        let cues = n.params.json().get("cues").and_then(Json::as_str).unwrap_or("");
+            .ok_or_else(|| {
+                json_reply(
+                    404,
+                    &json!({"error": format!("no relief.inflate node `{node}`")}),
+                )
+            })?;
+        let cues = n
+            .params
+            .json()
+            .get("cues")
+            .and_then(Json::as_str)
+            .unwrap_or("");
         Ok((!cues.is_empty()).then(|| cues.to_string()))
     }
 
@@ -725,14 +755,23 @@ impl Studio<'_> {
         };
         match self.inflate_node(node) {
             Err(r) => r,
-            Ok(None) => json_reply(200, &json!({"path": null, "cues": {"slopes": [], "curvatures": []}})),
+            Ok(None) => json_reply(
+                200,
+                &json!({"path": null, "cues": {"slopes": [], "curvatures": []}}),
+            ),
             Ok(Some(path)) => {
                 let p = self.base.join(&path);
                 match std::fs::read_to_string(&p) {
-                    Err(_) => json_reply(200, &json!({"path": path, "cues": {"slopes": [], "curvatures": []}})),
+                    Err(_) => json_reply(
+                        200,
+                        &json!({"path": path, "cues": {"slopes": [], "curvatures": []}}),
+                    ),
                     Ok(t) => match cues::read(&t) {
                         Ok(c) => json_reply(200, &json!({"path": path, "cues": c})),
-                        Err(e) => json_reply(200, &json!({"path": path, "error": format!("{path}: {e}"), "cues": {"slopes": [], "curvatures": []}})),
+                        Err(e) => json_reply(
+                            200,
+                            &json!({"path": path, "error": format!("{path}: {e}"), "cues": {"slopes": [], "curvatures": []}}),
+                        ),
                     },
                 }
             }
@@ -766,14 +805,17 @@ impl Studio<'_> {
         }
         let target = self.base.join(&path);
         let old = std::fs::read_to_string(&target).ok();
-        let head = old.as_deref().map_or_else(|| cues::NEW_HEADER.to_string(), cues::header);
+        let head = old
+            .as_deref()
+            .map_or_else(|| cues::NEW_HEADER.to_string(), cues::header);
         let text = cues::write(&head, list).map_err(|e| json_reply(400, &json!({"error": e})))?;
         relievo_store::write_atomic(&target, text.as_bytes())
             .map_err(|e| json_reply(500, &json!({"error": format!("cannot write {path}: {e}")})))?;
         if existing.is_none() {
             self.write_param(node, "cues", &edit::ron_string(&path))?;
         }
-        self.hub.broadcast("edited", &json!({"node": node, "file": path}));
+        self.hub
+            .broadcast("edited", &json!({"node": node, "file": path}));
         Ok(json_reply(200, &json!({"ok": true, "path": path})))
     }
 
@@ -786,26 +828,35 @@ impl Studio<'_> {
         }
         let _lock = self.edit_lock.lock().expect("edit lock");
         self.write_param(node, param, value)?;
-        self.hub
-            .broadcast("edited", &json!({"node": node, "param": param, "value": value}));
+        self.hub.broadcast(
+            "edited",
+            &json!({"node": node, "param": param, "value": value}),
+        );
         Ok(json_reply(200, &json!({"ok": true})))
     }
 
     /// Sets one parameter in the graph file, if the result checks as `relievo check` does.
     fn write_param(&self, node: &str, param: &str, value: &str) -> Result<(), Reply> {
         let src = std::fs::read_to_string(&self.graph).map_err(|e| {
-            json_reply(500, &json!({"error": format!("cannot read {}: {e}", self.graph.display())}))
+            json_reply(
+                500,
+                &json!({"error": format!("cannot read {}: {e}", self.graph.display())}),
+            )
         })?;
         let new = edit::set_param(&src, node, param, value)
             .map_err(|e| json_reply(400, &json!({"error": e})))?;
         let label = self.graph.display().to_string();
-        if let Err(errors) = relievo_graph::load_str(&new, &label, &self.base, self.registry, &self.overrides) {
+        if let Err(errors) =
+            relievo_graph::load_str(&new, &label, &self.base, self.registry, &self.overrides)
+        {
             let errors: Vec<Json> = errors.iter().map(error_json).collect();
-            return Err(json_reply(422, &json!({"error": "the new value does not check", "errors": errors})));
+            return Err(json_reply(
+                422,
+                &json!({"error": "the new value does not check", "errors": errors}),
+            ));
         }
-        relievo_store::write_atomic(&self.graph, new.as_bytes()).map_err(|e| {
-            json_reply(500, &json!({"error": format!("cannot write {label}: {e}")}))
-        })
+        relievo_store::write_atomic(&self.graph, new.as_bytes())
+            .map_err(|e| json_reply(500, &json!({"error": format!("cannot write {label}: {e}")})))
     }
 
     fn on_pass(&self, p: &Pass) {
@@ -813,7 +864,11 @@ impl Studio<'_> {
             let mut st = self.state.lock().expect("state");
             st.pass += 1;
             let data = match p {
-                Pass::Ran { pass, changed, report } => {
+                Pass::Ran {
+                    pass,
+                    changed,
+                    report,
+                } => {
                     st.errors.clear();
                     for r in &report.nodes {
                         if r.status != Status::NotRequested {
@@ -822,7 +877,11 @@ impl Studio<'_> {
                     }
                     pass_json(*pass, changed, Some(report), &[])
                 }
-                Pass::Invalid { pass, changed, errors } => {
+                Pass::Invalid {
+                    pass,
+                    changed,
+                    errors,
+                } => {
                     st.errors = errors.iter().map(error_json).collect();
                     pass_json(*pass, changed, None, &st.errors)
                 }

@@ -41,7 +41,7 @@ function ronString(s) {
 }
 
 // ---------------------------------------------------------------- graph diagram
-const W = 156, H = 44, DX = 196, DY = 58, PAD = 12;
+const W = 136, H = 44, DX = 160, DY = 56, PAD = 10;
 
 function drawDiagram(g) {
   const svg = $('#diagram');
@@ -53,7 +53,10 @@ function drawDiagram(g) {
     pos[n.id] = { x, y };
     maxX = Math.max(maxX, x + W); maxY = Math.max(maxY, y + H);
   }
-  svg.setAttribute('width', maxX + PAD); svg.setAttribute('height', maxY + PAD);
+  // The whole graph in view: drawn to the card's width (never above natural size).
+  svg.setAttribute('viewBox', `0 0 ${maxX + PAD} ${maxY + PAD}`);
+  svg.style.width = '100%';
+  svg.style.maxWidth = `${maxX + PAD}px`;
   for (const n of g.nodes) {
     for (const e of n.inputs) {
       const a = pos[e.from], b = pos[n.id];
