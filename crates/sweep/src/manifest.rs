@@ -52,8 +52,8 @@ pub struct Manifest {
 /// node's line, so the graph's own line numbers stay true).
 ///
 /// # Errors
-/// When the graph text has no `nodes: {…}` map.
-pub fn compose(graph_src: &str, label: &str, add: &[String]) -> Result<String, GraphError> {
+/// When the graph text has no `nodes: {…}` map (one error).
+pub fn compose(graph_src: &str, label: &str, add: &[String]) -> Result<String, Vec<GraphError>> {
     if add.is_empty() {
         return Ok(graph_src.to_string());
     }
@@ -65,22 +65,22 @@ pub fn compose(graph_src: &str, label: &str, add: &[String]) -> Result<String, G
     };
     let root = relievo_ron::parse(graph_src).map_err(|e| {
         let (line, col) = relievo_ron::line_col(graph_src, e.span.start);
-        GraphError {
+        vec![GraphError {
             line,
             col,
             ..file_error(label, format!("syntax error: {}", e.message))
-        }
+        }]
     })?;
     let Value::Struct { fields, .. } = &root.value else {
-        return Err(no_nodes());
+        return Err(vec![no_nodes()]);
     };
     let nodes = fields
         .iter()
         .find(|(k, _)| k.name == "nodes")
         .map(|(_, v)| v)
-        .ok_or_else(no_nodes)?;
+        .ok_or_else(|| vec![no_nodes()])?;
     let Value::Map(entries) = &nodes.value else {
-        return Err(no_nodes());
+        return Err(vec![no_nodes()]);
     };
     let (at, lead) = match entries.last() {
         Some((_, v)) => (v.span.end, ", "),
@@ -158,7 +158,7 @@ pub fn graph_texts(sweep: &Sweep) -> Result<Vec<String>, Vec<GraphError>> {
                     format!("cannot read the graph file: {e}"),
                 )]
             })?;
-            compose(&src, &label, &sweep.add).map_err(|e| vec![e])
+            compose(&src, &label, &sweep.add)
         })
         .collect()
 }

@@ -286,7 +286,7 @@ pub fn parse_sweep(src: &str, label: &str, base_dir: &Path) -> Result<Sweep, Vec
                 }
                 _ => cx.error(v.span, "`add` is a map of nodes: {\"id\": (kind: …), …}"),
             },
-            "targets" => sweep.targets = list(&mut cx, v, |cx, n| string(cx, n)),
+            "targets" => sweep.targets = list(&mut cx, v, string),
             "prepare" => sweep.prepare = prepare(&mut cx, v, base_dir),
             other => {
                 let hint = relievo_node::did_you_mean(other, &TOP_FIELDS)
@@ -348,12 +348,11 @@ fn list<T>(cx: &mut Cx, n: &Node, mut item: impl FnMut(&mut Cx, &Node) -> Option
     }
 }
 
+/// A struct's fields: (name, the name's span, value).
+type Fields<'a> = Vec<(String, Span, &'a Node)>;
+
 /// The name and fields of `Name(f: v, …)`.
-fn named<'a>(
-    cx: &mut Cx,
-    n: &'a Node,
-    what: &str,
-) -> Option<(String, Vec<(String, Span, &'a Node)>)> {
+fn named<'a>(cx: &mut Cx, n: &'a Node, what: &str) -> Option<(String, Fields<'a>)> {
     match &n.value {
         Value::Struct {
             name: Some(name),
