@@ -504,10 +504,11 @@ impl Studio<'_> {
             url.push_str(&format!("&v={v}"));
         }
         let shown = match name {
-            Some(n) => format!(
-                "{}/{n}",
-                path.parent().map_or(String::new(), |_| param.to_string())
-            ),
+            // `<folder>/<file>`: the output folder's own name, then the file in it.
+            Some(n) => match path.parent().and_then(Path::file_name) {
+                Some(dir) => format!("{}/{n}", dir.to_string_lossy()),
+                None => n.to_string(),
+            },
             None => path
                 .file_name()
                 .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
@@ -530,12 +531,7 @@ impl Studio<'_> {
             if op.folder {
                 let overlay = p.join("overlay.png");
                 if overlay.exists() {
-                    let mut e = self.file_entry(&n.id, &op.param, Some("overlay.png"), &overlay);
-                    e["name"] = json!(format!(
-                        "{}/overlay.png",
-                        op.path.rsplit('/').next().unwrap_or("")
-                    ));
-                    out.push(e);
+                    out.push(self.file_entry(&n.id, &op.param, Some("overlay.png"), &overlay));
                 }
             } else {
                 out.push(self.file_entry(&n.id, &op.param, None, &p));
