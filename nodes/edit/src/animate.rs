@@ -128,8 +128,8 @@ impl Track {
                 }
                 Motion::Translate { mm } => {
                     let f = (1.0 - (TAU * u).cos()) / 2.0;
-                    for j in 0..3 {
-                        p.d[j] += mm[j] * f;
+                    for (d, m) in p.d.iter_mut().zip(mm) {
+                        *d += m * f;
                     }
                 }
                 Motion::Sway { degrees, phase_deg } => {
@@ -276,9 +276,8 @@ pub fn plan(
     if motions.is_empty() {
         return Err(EditError::Invalid("no motions".into()));
     }
-    if !(timing.seconds.is_finite() && timing.seconds > 0.0 && timing.seconds <= 600.0)
-        || !(1.0..=120.0).contains(&timing.fps)
-    {
+    let seconds_ok = timing.seconds.is_finite() && timing.seconds > 0.0 && timing.seconds <= 600.0;
+    if !seconds_ok || !(1.0..=120.0).contains(&timing.fps) {
         return Err(EditError::Invalid(format!(
             "seconds must be in (0, 600] and fps in [1, 120], got {} and {}",
             timing.seconds, timing.fps

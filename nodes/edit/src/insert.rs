@@ -36,15 +36,13 @@ pub struct Inserted {
     pub visible: Vec<f32>,
 }
 
+/// A box `[x0, y0, x1, y1]`, straight alpha and sRGB-encoded colour over it.
+type Footprint = ([u32; 4], Vec<f32>, Vec<[f32; 3]>);
+
 /// The object resampled onto the painting's grid: bounding box, straight alpha and
 /// sRGB-encoded colour per box pixel (bilinear on premultiplied linear RGBA). `None` when it
 /// falls outside the painting or is transparent there.
-fn resample(
-    object: &Image,
-    at: Placement,
-    w: u32,
-    h: u32,
-) -> Option<([u32; 4], Vec<f32>, Vec<[f32; 3]>)> {
+fn resample(object: &Image, at: Placement, w: u32, h: u32) -> Option<Footprint> {
     let (ow, oh) = (object.width() as f64, object.height() as f64);
     let s = f64::from(at.scale);
     let fx0 = at.x as f64;

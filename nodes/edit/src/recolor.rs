@@ -293,18 +293,17 @@ mod tests {
         )
         .unwrap();
         let got = crate::composite::painting_srgb(&e.painting);
-        // x = 0, 1: 0.7 green over white; x = 2, 3 unchanged.
-        for x in 0..4 {
-            let want = if x < 2 {
+        // x = 0, 1 (both rows): 0.7 green over white; x = 2, 3 unchanged.
+        for (x, g) in got.iter().enumerate() {
+            let want = if x % 4 < 2 {
                 [0.3, 0.7 + 0.3, 0.3]
             } else {
                 crate::composite::painting_srgb(&set.painting)[x]
             };
             for k in 0..3 {
                 assert!(
-                    (got[x][k] - want[k]).abs() < 1e-4,
-                    "x {x}: {:?} vs {want:?}",
-                    got[x]
+                    (g[k] - want[k]).abs() < 1e-4,
+                    "pixel {x}: {g:?} vs {want:?}"
                 );
             }
         }
