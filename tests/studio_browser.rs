@@ -10,10 +10,11 @@
 //! one is missing the test says so and passes, except under `CI=true`, where it fails.
 
 mod common;
+use common::browser::{chromium, on_path, puppeteer};
 use common::repo;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -25,22 +26,6 @@ impl Drop for Studio {
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
-}
-
-fn on_path(name: &str) -> Option<PathBuf> {
-    std::env::var_os("PATH").and_then(|p| {
-        std::env::split_paths(&p)
-            .map(|d| d.join(name))
-            .find(|f| f.is_file())
-    })
-}
-
-fn puppeteer() -> Option<PathBuf> {
-    let prefix = std::env::var_os("RELIEVO_NPM")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".relievo-npm")))?;
-    let p = prefix.join("node_modules").join("puppeteer-core");
-    p.join("package.json").is_file().then_some(p)
 }
 
 fn copy(from: &Path, to: &Path) {
@@ -103,13 +88,7 @@ fn stroke_pixel(
 
 #[test]
 fn studio_edits_parameters_and_cues_in_a_headless_browser() {
-    let (node, chromium, pptr) = (
-        on_path("node"),
-        on_path("chromium")
-            .or_else(|| on_path("chromium-browser"))
-            .or_else(|| on_path("google-chrome")),
-        puppeteer(),
-    );
+    let (node, chromium, pptr) = (on_path("node"), chromium(), puppeteer());
     let (Some(node), Some(chromium), Some(pptr)) = (node, chromium, pptr) else {
         let msg =
             "studio browser test needs node, chromium and puppeteer-core (.ci/run installs them)";

@@ -11,30 +11,13 @@
 //! browser half; where one is missing that half says so and passes, except under `CI=true`,
 //! where it fails.
 
+mod common;
+use common::browser::{chromium, on_path, puppeteer};
+use common::repo;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_relievo");
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn on_path(name: &str) -> Option<PathBuf> {
-    std::env::var_os("PATH").and_then(|p| {
-        std::env::split_paths(&p)
-            .map(|d| d.join(name))
-            .find(|f| f.is_file())
-    })
-}
-
-fn puppeteer() -> Option<PathBuf> {
-    let prefix = std::env::var_os("RELIEVO_NPM")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".relievo-npm")))?;
-    let p = prefix.join("node_modules").join("puppeteer-core");
-    p.join("package.json").is_file().then_some(p)
-}
 
 fn relievo(args: &[&str], extra: &[&Path]) -> String {
     let o = Command::new(BIN).args(args).args(extra).output().unwrap();
@@ -116,11 +99,8 @@ fn report_of_the_three_methods_renders_in_chromium() {
     );
 
     let ci = std::env::var("CI").is_ok_and(|v| v == "true");
-    let (Some(node), Some(chromium), Some(pptr)) = (
-        on_path("node"),
-        on_path("chromium").or_else(|| on_path("chromium-browser")),
-        puppeteer(),
-    ) else {
+    let (Some(node), Some(chromium), Some(pptr)) = (on_path("node"), chromium(), puppeteer())
+    else {
         assert!(
             !ci,
             "CI=true but node, chromium or puppeteer-core is missing"

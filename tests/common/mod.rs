@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 pub mod bench;
+pub mod browser;
 
 /// Parameters of `test.source`.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
