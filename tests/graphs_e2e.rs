@@ -2,28 +2,10 @@
 //! same layout, run with the `relievo` binary, and its outputs checked; a second run computes
 //! nothing.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::{copy_dir, repo};
+use std::path::Path;
 use std::process::{Command, Output};
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap().flatten() {
-        let name = e.file_name();
-        if name.to_string_lossy().starts_with('.') {
-            continue;
-        }
-        let (src, dst) = (e.path(), to.join(&name));
-        if src.is_dir() {
-            copy_dir(&src, &dst);
-        } else {
-            std::fs::copy(&src, &dst).unwrap();
-        }
-    }
-}
 
 /// A temporary tree with `graphs/` and `data/` copied from the repository.
 fn tree() -> tempfile::TempDir {
