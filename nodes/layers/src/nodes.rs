@@ -4,7 +4,7 @@
 use crate::coherent::{CoherentRmse, coherent_rmse};
 use crate::energy::{EdgeForm, EdgeNorm, Weights};
 use crate::order::search_order;
-use crate::solve::{SolveInput, SolveParams, solve};
+use crate::solve::{Init, SolveInput, SolveParams, solve};
 use crate::stack::LayerStack;
 use relievo_node::{Io, MAX_PIXELS, Node, NodeError, Ports, Registry};
 use relievo_nodes_flow::FlowField;
@@ -75,6 +75,10 @@ pub struct SolveNodeParams {
     /// Opacity of every layer at the start of the coarsest level.
     #[schemars(range(min = 0, max = 1))]
     pub initial_alpha: f64,
+    /// Where the opacities start: `Nearest` (default: each pixel opaque in the layer of its
+    /// nearest palette colour, solved at full resolution) or `Uniform` (Tan et al.'s
+    /// multi-resolution scheme from `initial_alpha`; the thesis). See `layers::Init`.
+    pub init: Init,
     /// Layer order: `Given` (default) composites in the palette's order (`palette.hull`'s
     /// `order`); `Search` tries swaps of two layers above the background (which stays) scored
     /// by preview solves and keeps the order that reconstructs the painting best at preview
@@ -121,6 +125,7 @@ impl Default for SolveNodeParams {
             preview: s.preview,
             preview_side: s.preview_side,
             initial_alpha: s.initial_alpha,
+            init: s.init,
             order: OrderChoice::Given,
             order_side: 48,
         }
@@ -150,6 +155,7 @@ impl SolveNodeParams {
             preview: self.preview,
             preview_side: self.preview_side,
             initial_alpha: self.initial_alpha,
+            init: self.init,
         }
     }
 }

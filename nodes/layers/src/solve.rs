@@ -51,8 +51,28 @@ pub struct SolveParams {
     pub preview: bool,
     /// The longer side of the preview resolution.
     pub preview_side: usize,
-    /// Opacity everywhere at the start of the coarsest level.
+    /// Opacity everywhere at the start of the coarsest level ([`Init::Uniform`]).
     pub initial_alpha: f64,
+    /// Where the opacities start.
+    pub init: Init,
+}
+
+/// Where [`solve`] starts the opacities.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+pub enum Init {
+    /// `initial_alpha` everywhere at the coarsest level, each finer level started from the
+    /// coarser solution (Tan et al.'s multi-resolution scheme, which the thesis follows).
+    Uniform,
+    /// At full resolution only: every pixel opaque in the layer of its nearest palette colour
+    /// (sRGB distance; the layers above it transparent), so that the composite starts as the
+    /// painting posterised to the palette. Coarse levels average neighbouring strokes into
+    /// blends that the finer levels then start from, and with palette colours inside the hull
+    /// (`palette.hull` `modes`: a narrow ramp of paints) the solve stays in those blends: the
+    /// ramp's layers stay empty. The energy is the same.
+    #[default]
+    Nearest,
 }
 
 impl Default for SolveParams {
@@ -70,6 +90,7 @@ impl Default for SolveParams {
             preview: false,
             preview_side: 64,
             initial_alpha: 0.5,
+            init: Init::default(),
         }
     }
 }
@@ -170,6 +191,23 @@ fn downsample(l: &Level) -> Level {
 }
 
 /// Bilinear upsampling of pixel-major opacities (`m` per pixel) from `(w0, h0)` to `(w, h)`.
+/// [`Init::Nearest`]: opacity 1 in the layer of each pixel's nearest palette colour, 0 in
+/// every other (pixel-major, `palette.len() − 1` per pixel; the background's pixels have all 0).
+fn nearest_layers(image: &[[f32; 3]], palette: &[[f32; 3]]) -> Vec<f64> {
+    let m = palette.len() - 1;
+    let mut x = vec![0.0; image.len() * m];
+    for (q, p) in image.iter().enumerate() {
+        let d = |c: &[f32; 3]| (0..3).map(|k| (c[k] - p[k]).powi(2)).sum::<f32>();
+        let k = (0..palette.len())
+            .min_by(|&a, &b| d(&palette[a]).total_cmp(&d(&palette[b])).then(a.cmp(&b)))
+            .unwrap_or(0);
+        if k > 0 {
+            x[q * m + k - 1] = 1.0;
+        }
+    }
+    x
+}
+
 fn upsample(a: &[f64], m: usize, w0: usize, h0: usize, w: usize, h: usize) -> Vec<f64> {
     let mut out = vec![0.0; w * h * m];
     let sx = w0 as f64 / w as f64;
@@ -298,12 +336,17 @@ pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput
     let mut x: Vec<f64> = Vec::new();
     let mut prev: Option<(usize, usize)> = None;
     let mut reports = Vec::new();
-    for li in (stop..levels.len()).rev() {
+    let coarsest = match params.init {
+        Init::Uniform => levels.len() - 1,
+        Init::Nearest => stop,
+    };
+    for li in (stop..=coarsest).rev() {
         let l = &levels[li];
         let t0 = Instant::now();
-        let x0 = match prev {
-            None => vec![params.initial_alpha.clamp(0.0, 1.0); l.width * l.height * m],
-            Some((pw, ph)) => upsample(&x, m, pw, ph, l.width, l.height),
+        let x0 = match (prev, params.init) {
+            (None, Init::Uniform) => vec![params.initial_alpha.clamp(0.0, 1.0); l.width * l.height * m],
+            (None, Init::Nearest) => nearest_layers(&l.image, input.palette),
+            (Some((pw, ph)), _) => upsample(&x, m, pw, ph, l.width, l.height),
         };
         let level_input = SolveInput {
             width: l.width,
@@ -319,7 +362,7 @@ pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput
             params.edge_form,
             params.edge_norm,
         );
-        let budget = if prev.is_none() {
+        let budget = if prev.is_none() && params.init == Init::Uniform {
             4 * params.max_evals
         } else {
             params.max_evals

@@ -30,6 +30,7 @@ mod colors;
 mod flat;
 mod geom;
 mod hull;
+mod modes;
 pub mod nodes;
 mod palette;
 mod simplify;
@@ -37,6 +38,7 @@ mod simplify;
 pub use colors::{ColorSet, srgb_code};
 pub use flat::flat_candidates;
 pub use hull::Hull;
+pub use modes::colour_modes;
 pub use nodes::register;
 pub use nodes::swatch;
 pub use palette::Palette;
@@ -106,6 +108,19 @@ pub struct HullParams {
     /// take the smallest within `rms`: a painting in one ink on paper has two colours although
     /// its noisy pixels span 3-D (Tan et al. stop at a tetrahedron).
     pub flat: bool,
+    /// `Auto` mode only: the painting's colour modes carrying at least this share of the
+    /// pixels each become palette colours too ([`colour_modes`]); 0 turns them off (the
+    /// thesis: hull vertices only). A colour inside the hull (the middle of a narrow ramp of
+    /// paints) is otherwise only a blend of the hull's corners, and its strokes are in no
+    /// layer.
+    pub modes: f64,
+    /// The neighbourhood (L∞, sRGB `[0, 1]`; 8-bit steps) whose pixels make up a mode.
+    pub mode_radius: f64,
+    /// Two modes are at least this far apart (sRGB `[0, 1]`): denser ones first.
+    pub mode_separation: f64,
+    /// A hull vertex within this distance (sRGB `[0, 1]`) of a mode is the mode's colour and is
+    /// dropped (the hull's corner lies just outside the noisy pixels of a paint).
+    pub mode_cover: f64,
     /// Layer order: `Auto` (background nearest the most common colour, then by decreasing
     /// luminance), `LightFirst`, `DarkFirst` or `Given([(r, g, b), ..])` (sRGB 0–255).
     pub order: LayerOrder,
@@ -129,6 +144,10 @@ impl Default for HullParams {
             auto_max: 12,
             auto_reach: 0.08,
             flat: true,
+            modes: 0.02,
+            mode_radius: 2.0 / 255.0,
+            mode_separation: 0.024,
+            mode_cover: 0.08,
             order: LayerOrder::Auto,
             objective: Objective::Distance,
             clip: true,
@@ -291,6 +310,9 @@ pub fn simplified_hull(
 fn finish(colors: &ColorSet, hull: &Hull, params: &HullParams) -> Palette {
     let clamp = |c: f64| if params.clip { c.clamp(0.0, 1.0) } else { c };
     let mut pts: Vec<[f64; 3]> = hull.vertices().iter().map(|p| p.map(clamp)).collect();
+    if matches!(params.size, PaletteSize::Auto(_)) && params.modes > 0.0 {
+        pts = with_modes(colors, pts, params);
+    }
     pts.sort_by(|a, b| {
         a[0].total_cmp(&b[0])
             .then(a[1].total_cmp(&b[1]))
@@ -311,6 +333,34 @@ fn finish(colors: &ColorSet, hull: &Hull, params: &HullParams) -> Palette {
         colors: order.iter().map(|&i| uniq[i].map(|c| c as f32)).collect(),
         rms_outside: rms as f32,
         hull_volume: volume as f32,
+    }
+}
+
+/// The colour modes of `colors` (`params.modes`) and the hull vertices no mode stands for
+/// (farther than `mode_cover` from every mode), at most `auto_max` in all: the weakest modes
+/// go first.
+fn with_modes(colors: &ColorSet, hull: Vec<[f64; 3]>, params: &HullParams) -> Vec<[f64; 3]> {
+    let max = params.auto_max as usize;
+    let mut modes = colour_modes(
+        colors,
+        params.mode_radius,
+        params.modes,
+        params.mode_separation,
+        max,
+    );
+    loop {
+        let kept: Vec<[f64; 3]> = hull
+            .iter()
+            .copied()
+            .filter(|v| modes.iter().all(|m| geom::dist(*m, *v) > params.mode_cover))
+            .collect();
+        if modes.len() + kept.len() <= max || modes.is_empty() {
+            let mut pts = modes;
+            pts.extend(kept);
+            pts.truncate(max);
+            return pts;
+        }
+        modes.pop();
     }
 }
 

@@ -172,10 +172,12 @@ fn palette_is_as_tight_as_tan_2016() {
 fn auto_size_stops_before_the_threshold_is_exceeded() {
     let threshold = 2.0 / 255.0;
     // The RMS rule alone (`auto_reach` off): with it on, Auto may also stop earlier, before a
-    // palette colour leaves the painting's colours.
+    // palette colour leaves the painting's colours. The hull alone (`modes` off: the colour
+    // modes are added to the simplified hull afterwards; `auto_palette_has_a_colour_per_paint_of_a_ramp`).
     let auto = HullParams {
         size: PaletteSize::Auto(threshold),
         auto_reach: 0.0,
+        modes: 0.0,
         ..HullParams::default()
     };
     for name in PAINTINGS_256 {
@@ -249,6 +251,38 @@ fn default_order_puts_the_most_common_colour_first_then_lighter_layers() {
     )
     .unwrap();
     assert_eq!(dark.to_u8()[0], [0, 0, 0]);
+}
+
+#[test]
+fn auto_palette_has_a_colour_per_paint_of_a_ramp() {
+    // Five paints on a narrow ramp (9 units apart: all but its ends inside the hull), each on a
+    // fifth of the pixels with ±1 noise, on off-white paper; the hull alone gives the ramp's
+    // ends (and the paper), the modes every paint.
+    let paints: Vec<[u8; 3]> = (0..5u8).map(|i| [100 + 9 * i, 70 + 6 * i, 60 + 5 * i]).collect();
+    let mut colours = Vec::new();
+    for p in &paints {
+        for d in [0u8, 1, 2, 0, 1] {
+            colours.push([p[0] + d / 2, p[1] + d % 2, p[2]]);
+        }
+    }
+    colours.extend([[240, 236, 226]; 5]);
+    let img = image_of(30, 30, &colours);
+    let hull_only = hull_palette(
+        &img,
+        &HullParams {
+            modes: 0.0,
+            ..HullParams::default()
+        },
+    )
+    .unwrap();
+    assert!(hull_only.len() <= 4, "{:?}", hull_only.to_u8());
+    let p = hull_palette(&img, &HullParams::default()).unwrap();
+    let got = p.to_u8();
+    assert_eq!(got.len(), 6, "{got:?}");
+    for paint in paints.iter().chain([&[240, 236, 226]]) {
+        let near = got.iter().any(|c| (0..3).all(|k| c[k].abs_diff(paint[k]) <= 2));
+        assert!(near, "{paint:?} not in {got:?}");
+    }
 }
 
 #[test]
