@@ -75,10 +75,15 @@ pub struct SolveNodeParams {
     /// Opacity of every layer at the start of the coarsest level.
     #[schemars(range(min = 0, max = 1))]
     pub initial_alpha: f64,
-    /// Where the opacities start: `Nearest` (default: each pixel opaque in the layer of its
-    /// nearest palette colour, solved at full resolution) or `Uniform` (Tan et al.'s
-    /// multi-resolution scheme from `initial_alpha`; the thesis). See `layers::Init`.
+    /// Where the opacities start: `Uniform` (Tan et al.'s multi-resolution scheme from
+    /// `initial_alpha`; the thesis) or `Nearest` (default: as `Uniform`, and at full resolution
+    /// every pixel within `init_within` of a palette colour starts opaque in its layer, so that
+    /// palette colours inside the hull are not left as blends; see `layers::Init`).
     pub init: Init,
+    /// `Nearest`: how near (sRGB `[0, 1]` distance) a pixel must be to a palette colour to
+    /// start opaque in its layer.
+    #[schemars(range(min = 0))]
+    pub init_within: f64,
     /// Layer order: `Given` (default) composites in the palette's order (`palette.hull`'s
     /// `order`); `Search` tries swaps of two layers above the background (which stays) scored
     /// by preview solves and keeps the order that reconstructs the painting best at preview
@@ -126,6 +131,7 @@ impl Default for SolveNodeParams {
             preview_side: s.preview_side,
             initial_alpha: s.initial_alpha,
             init: s.init,
+            init_within: s.init_within,
             order: OrderChoice::Given,
             order_side: 48,
         }
@@ -156,6 +162,7 @@ impl SolveNodeParams {
             preview_side: self.preview_side,
             initial_alpha: self.initial_alpha,
             init: self.init,
+            init_within: self.init_within,
         }
     }
 }

@@ -55,6 +55,9 @@ pub struct SolveParams {
     pub initial_alpha: f64,
     /// Where the opacities start.
     pub init: Init,
+    /// [`Init::Nearest`]: the largest sRGB `[0, 1]` distance of a pixel from a palette colour
+    /// for it to start opaque in that colour's layer.
+    pub init_within: f64,
 }
 
 /// Where [`solve`] starts the opacities.
@@ -65,12 +68,13 @@ pub enum Init {
     /// `initial_alpha` everywhere at the coarsest level, each finer level started from the
     /// coarser solution (Tan et al.'s multi-resolution scheme, which the thesis follows).
     Uniform,
-    /// At full resolution only: every pixel opaque in the layer of its nearest palette colour
-    /// (sRGB distance; the layers above it transparent), so that the composite starts as the
-    /// painting posterised to the palette. Coarse levels average neighbouring strokes into
-    /// blends that the finer levels then start from, and with palette colours inside the hull
-    /// (`palette.hull` `modes`: a narrow ramp of paints) the solve stays in those blends: the
-    /// ramp's layers stay empty. The energy is the same.
+    /// As `Uniform`, and at full resolution every pixel within `init_within` of a palette
+    /// colour (sRGB distance) starts opaque in that colour's layer, the layers above it
+    /// transparent: the painting's flat paint starts as itself. Coarse levels average
+    /// neighbouring strokes into blends that the finer levels then start from, and with palette
+    /// colours inside the hull (`palette.hull` `modes`: a narrow ramp of paints) the solve
+    /// stays in those blends: the ramp's layers stay empty. Pixels farther from every colour
+    /// (soft edges, overlaps, blends) keep the coarser solution. The energy is the same.
     #[default]
     Nearest,
 }
@@ -91,6 +95,7 @@ impl Default for SolveParams {
             preview_side: 64,
             initial_alpha: 0.5,
             init: Init::default(),
+            init_within: 0.016,
         }
     }
 }
@@ -191,21 +196,30 @@ fn downsample(l: &Level) -> Level {
 }
 
 /// Bilinear upsampling of pixel-major opacities (`m` per pixel) from `(w0, h0)` to `(w, h)`.
-/// [`Init::Nearest`]: opacity 1 in the layer of each pixel's nearest palette colour, 0 in
-/// every other (pixel-major, `palette.len() − 1` per pixel; the background's pixels have all 0).
-fn nearest_layers(image: &[[f32; 3]], palette: &[[f32; 3]]) -> Vec<f64> {
+/// [`Init::Nearest`]: every pixel within `within` of a palette colour gets opacity 1 in the
+/// layer of its nearest colour and 0 in the layers above it (pixel-major, `palette.len() − 1`
+/// per pixel; a background pixel has 0 in every layer); the others keep `x`.
+fn nearest_layers(image: &[[f32; 3]], palette: &[[f32; 3]], within: f64, x: &mut [f64]) {
     let m = palette.len() - 1;
-    let mut x = vec![0.0; image.len() * m];
+    let within2 = (within * within) as f32;
     for (q, p) in image.iter().enumerate() {
         let d = |c: &[f32; 3]| (0..3).map(|k| (c[k] - p[k]).powi(2)).sum::<f32>();
-        let k = (0..palette.len())
+        let Some(k) = (0..palette.len())
             .min_by(|&a, &b| d(&palette[a]).total_cmp(&d(&palette[b])).then(a.cmp(&b)))
-            .unwrap_or(0);
+        else {
+            continue;
+        };
+        if d(&palette[k]) > within2 {
+            continue;
+        }
+        let px = &mut x[q * m..(q + 1) * m];
         if k > 0 {
-            x[q * m + k - 1] = 1.0;
+            px[k - 1] = 1.0;
+        }
+        for a in &mut px[k..] {
+            *a = 0.0;
         }
     }
-    x
 }
 
 fn upsample(a: &[f64], m: usize, w0: usize, h0: usize, w: usize, h: usize) -> Vec<f64> {
@@ -336,18 +350,16 @@ pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput
     let mut x: Vec<f64> = Vec::new();
     let mut prev: Option<(usize, usize)> = None;
     let mut reports = Vec::new();
-    let coarsest = match params.init {
-        Init::Uniform => levels.len() - 1,
-        Init::Nearest => stop,
-    };
-    for li in (stop..=coarsest).rev() {
+    for li in (stop..levels.len()).rev() {
         let l = &levels[li];
         let t0 = Instant::now();
-        let x0 = match (prev, params.init) {
-            (None, Init::Uniform) => vec![params.initial_alpha.clamp(0.0, 1.0); l.width * l.height * m],
-            (None, Init::Nearest) => nearest_layers(&l.image, input.palette),
-            (Some((pw, ph)), _) => upsample(&x, m, pw, ph, l.width, l.height),
+        let mut x0 = match prev {
+            None => vec![params.initial_alpha.clamp(0.0, 1.0); l.width * l.height * m],
+            Some((pw, ph)) => upsample(&x, m, pw, ph, l.width, l.height),
         };
+        if li == stop && params.init == Init::Nearest {
+            nearest_layers(&l.image, input.palette, params.init_within, &mut x0);
+        }
         let level_input = SolveInput {
             width: l.width,
             height: l.height,
@@ -362,7 +374,7 @@ pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput
             params.edge_form,
             params.edge_norm,
         );
-        let budget = if prev.is_none() && params.init == Init::Uniform {
+        let budget = if prev.is_none() {
             4 * params.max_evals
         } else {
             params.max_evals

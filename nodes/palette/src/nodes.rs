@@ -126,11 +126,13 @@ mod tests {
         PaletteHull::run(&params, &mut io).unwrap();
         let out = io.into_outputs();
         let pal = out["palette"].downcast_ref::<Palette>().unwrap();
-        assert_eq!(pal.len(), 6);
+        // Every corner is a paint (a colour mode of an eighth of the pixels); the hull alone
+        // (`modes: 0`) simplifies the cube to 6.
+        assert_eq!(pal.len(), 8);
         let sw = out["swatch"].downcast_ref::<Image>().unwrap();
         assert_eq!(
             (sw.width(), sw.height(), sw.channels()),
-            (6 * SWATCH_PX, SWATCH_PX, 3)
+            (8 * SWATCH_PX, SWATCH_PX, 3)
         );
         let first = &sw.as_slice()[..3];
         assert_eq!(first, pal.linear()[0]);

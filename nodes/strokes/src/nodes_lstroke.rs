@@ -393,7 +393,10 @@ pub struct CollectNodeParams {
     /// `Grow`: how far the soft rim reaches beyond the extent, as a fraction of the painting's
     /// longer side.
     pub rim: f64,
-    /// `Grow`: strokes smaller than this fraction of the painting's pixels are dropped.
+    /// `Grow`: strokes smaller than this fraction of the painting's pixels are dropped (6·10⁻⁴:
+    /// 39 px at 256 px; on the stroke benchmark a true stroke shows at least ~10⁻³ of the
+    /// painting in 95 % of cases, and the smaller regions are slivers of soft edges and
+    /// crossings: F1@0.5 rises on every set against 3·10⁻⁴, mIoU stays).
     pub min_stroke: f64,
     /// `Grow`: strokes larger than this fraction of the painting's pixels are dropped (a layer
     /// of ground or paper, not a brush stroke).
@@ -423,7 +426,7 @@ impl Default for CollectNodeParams {
             level: 0.5,
             soft: 0.1,
             rim: 0.01,
-            min_stroke: 3e-4,
+            min_stroke: 6e-4,
             max_stroke: 0.5,
             crossings: true,
             max_bend: 40.0,
