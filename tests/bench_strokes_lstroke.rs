@@ -10,13 +10,14 @@ use common::bench;
 const BIN: &str = env!("CARGO_BIN_EXE_relievo");
 
 /// Floors (mIoU, F1@0.5) of `graphs/lstroke.ron` on samples 0 and 1 of each set at 256 px,
-/// about 4 points under what was measured (0.918 / 0.906, 0.722 / 0.781, 0.283 / 0.154;
-/// the similar-palette set, 0.009 / 0.004, has no floor worth the name: LStroke's convex-hull
-/// palette cannot tell a narrow ramp's colours apart, see the README).
-const LSTROKE_FLOORS: [(&str, f64, f64); 3] = [
-    ("calligraphy_distinct", 0.88, 0.86),
+/// about 4 points under what was measured (0.918 / 0.919, 0.722 / 0.781, 0.390 / 0.239,
+/// 0.275 / 0.123; before the palette's colour modes and the nearest-colour start of the
+/// opacities, the painted sets gave 0.283 / 0.154 and 0.009 / 0.004).
+const LSTROKE_FLOORS: [(&str, f64, f64); 4] = [
+    ("calligraphy_distinct", 0.88, 0.88),
     ("calligraphy_one_ink", 0.68, 0.74),
-    ("painted_distinct", 0.24, 0.11),
+    ("painted_distinct", 0.35, 0.20),
+    ("painted_similar", 0.23, 0.08),
 ];
 
 #[test]
@@ -29,6 +30,4 @@ fn lstroke_stays_above_its_floors_on_the_small_benchmark() {
         &tmp.path().join("cache"),
     );
     bench::assert_floors(&json, "lstroke", &LSTROKE_FLOORS, &table);
-    // The similar-palette set has no floor, but it must run on every sample.
-    bench::assert_floors(&json, "lstroke", &[("painted_similar", 0.0, 0.0)], &table);
 }

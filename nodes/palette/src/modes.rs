@@ -55,8 +55,8 @@ pub fn colour_modes(
                         if let Some(&j) = index.get(&[c[0] + dr, c[1] + dg, c[2] + db]) {
                             let n = u64::from(colors.counts[j]);
                             m += n;
-                            for k in 0..3 {
-                                sum[k] += colors.colors[j][k] * n as f64;
+                            for (s, c) in sum.iter_mut().zip(colors.colors[j]) {
+                                *s += c * n as f64;
                             }
                         }
                     }
@@ -86,7 +86,10 @@ mod tests {
         let mut e = entries.to_vec();
         e.sort_by_key(|(c, _)| *c);
         ColorSet {
-            colors: e.iter().map(|(c, _)| c.map(|v| f64::from(v) / 255.0)).collect(),
+            colors: e
+                .iter()
+                .map(|(c, _)| c.map(|v| f64::from(v) / 255.0))
+                .collect(),
             counts: e.iter().map(|(_, n)| *n).collect(),
         }
     }

@@ -258,7 +258,9 @@ fn auto_palette_has_a_colour_per_paint_of_a_ramp() {
     // Five paints on a narrow ramp (9 units apart: all but its ends inside the hull), each on a
     // fifth of the pixels with ±1 noise, on off-white paper; the hull alone gives the ramp's
     // ends (and the paper), the modes every paint.
-    let paints: Vec<[u8; 3]> = (0..5u8).map(|i| [100 + 9 * i, 70 + 6 * i, 60 + 5 * i]).collect();
+    let paints: Vec<[u8; 3]> = (0..5u8)
+        .map(|i| [100 + 9 * i, 70 + 6 * i, 60 + 5 * i])
+        .collect();
     let mut colours = Vec::new();
     for p in &paints {
         for d in [0u8, 1, 2, 0, 1] {
@@ -280,7 +282,9 @@ fn auto_palette_has_a_colour_per_paint_of_a_ramp() {
     let got = p.to_u8();
     assert_eq!(got.len(), 6, "{got:?}");
     for paint in paints.iter().chain([&[240, 236, 226]]) {
-        let near = got.iter().any(|c| (0..3).all(|k| c[k].abs_diff(paint[k]) <= 2));
+        let near = got
+            .iter()
+            .any(|c| (0..3).all(|k| c[k].abs_diff(paint[k]) <= 2));
         assert!(near, "{paint:?} not in {got:?}");
     }
 }
