@@ -12,19 +12,28 @@ const shots = process.argv[3] || null;
 const [sx, sy] = (process.env.CUE_SLOPE || '33,50').split(',').map(Number);
 const [cx, cy] = (process.env.CUE_CURV || '80,60').split(',').map(Number);
 const out = { consoleErrors: [], steps: {} };
+let pageRef = null;
+const inFlight = new Map();
 
 async function main() {
   const browser = await puppeteer.launch({
     executablePath: process.env.CHROMIUM,
     headless: true,
     args: ['--no-sandbox', '--disable-gpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-      '--disable-dev-shm-usage', '--no-first-run', '--window-size=1500,1150'],
+      '--disable-dev-shm-usage', '--no-first-run', '--disable-background-networking', '--disable-component-update',
+      '--disable-sync', '--window-size=1500,1150'],
     defaultViewport: { width: 1500, height: 1150 },
   });
   try {
     const page = await browser.newPage();
+    pageRef = page;
     page.on('console', (m) => { if (m.type() === 'error') out.consoleErrors.push(m.text()); });
     page.on('pageerror', (e) => out.consoleErrors.push(`pageerror: ${e.message}`));
+    // Requests still in flight, to say which one a timed-out step waited on.
+    const t0 = Date.now();
+    page.on('request', (r) => inFlight.set(r, Date.now() - t0));
+    page.on('requestfinished', (r) => inFlight.delete(r));
+    page.on('requestfailed', (r) => inFlight.delete(r));
     page.on('requestfailed', (r) => {
       // An EventSource torn down when the browser closes is not a page error.
       // A load the page itself cancelled (a newer relief replacing one in flight) is not one.
@@ -125,6 +134,22 @@ async function main() {
     out.steps.cuesAfter = await cues();
     out.steps.inflateFinal = await page.evaluate(() => window.studio.states.inflation);
     out.timings = await page.evaluate(() => window.studio.timings);
+  } catch (e) {
+    // Say what the page was doing when a step failed: which of the first load's conditions
+    // held, the status line, the relief view's message.
+    out.stateAtError = await Promise.race([
+      pageRef.evaluate(() => ({
+        studio: window.studio ? { ready: window.studio.ready, reliefLoads: window.studio.reliefLoads,
+          webgl: window.studio.webgl, passes: window.studio.passes, timings: window.studio.timings.length } : null,
+        status: document.querySelector('#status')?.textContent,
+        reliefFile: document.querySelector('#relief-file')?.textContent,
+        cueImg: document.querySelector('#cue-editor img')?.naturalWidth ?? null,
+        gallery: [...document.querySelectorAll('#gallery img')].map((i) => [i.src.split('?')[0].slice(-40), i.complete, i.naturalWidth]),
+      })).catch((err) => `cannot read the page: ${err}`),
+      new Promise((r) => setTimeout(() => r('the page did not answer within 10 s'), 10000)),
+    ]);
+    out.inFlightAtError = [...inFlight].map(([r, t]) => `${r.method()} ${r.url().replace(/token=[0-9a-f]+/, 'token=…')} since ${t} ms`);
+    throw e;
   } finally {
     await browser.close();
   }

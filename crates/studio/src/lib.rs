@@ -1,8 +1,9 @@
 //! relievo studio: a local web page to tweak a graph live, see its outputs and place relief
 //! cues.
 //!
-//! [`serve`] runs the watcher ([`relievo_watch::watch`]) on one thread and a small HTTP server
-//! ([`tiny_http`]) bound to 127.0.0.1 on another. The page is compiled into the binary (three.js
+//! [`serve`] runs the watcher ([`relievo_watch::watch`]) on one thread and a small HTTP/1.1
+//! server (`http`: [`httparse`] for the request heads, a thread per connection) bound to
+//! 127.0.0.1 on another. The page is compiled into the binary (three.js
 //! vendored, no network needed). Every request needs the random token of the printed URL (as a
 //! query parameter, the `X-Relievo-Token` header, or the cookie the page sets); POSTs need the
 //! header. A request whose URL holds `..` (plain or percent-encoded) is refused, and the only
@@ -17,6 +18,7 @@
 mod assets;
 pub mod cues;
 pub mod edit;
+pub mod http;
 mod server;
 
 pub use server::{StudioOptions, serve};

@@ -1,5 +1,6 @@
 //! The HTTP server, the watcher thread and the events between them.
 
+use crate::http::{BodyError, Method, Request, Response, Server};
 use crate::{assets, cues, edit};
 use relievo_exec::{NodeReport, Reporter, RunReport, Status};
 use relievo_graph::{Graph, GraphError, GraphNode, Override, Registry};
@@ -8,12 +9,11 @@ use relievo_store::Store;
 use relievo_watch::{Pass, WatchOptions, watch};
 use serde_json::{Value as Json, json};
 use std::collections::BTreeMap;
-use std::io::{Read, Write};
+use std::io::Write;
 use std::ops::ControlFlow;
 use std::path::{Component, Path, PathBuf};
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant, UNIX_EPOCH};
-use tiny_http::{Header, Method, Request, Response, Server};
 
 /// How to serve.
 #[derive(Clone, Debug)]
@@ -35,9 +35,9 @@ const MAX_BODY: u64 = 4 << 20;
 /// # Errors
 /// When the port cannot be bound or the file watcher cannot start.
 pub fn serve(opts: &StudioOptions, registry: &Registry, store: &Store) -> Result<(), String> {
-    let server = Server::http(("127.0.0.1", opts.port))
+    let server = Server::bind(("127.0.0.1", opts.port))
         .map_err(|e| format!("cannot listen on 127.0.0.1:{}: {e}", opts.port))?;
-    let port = server.server_addr().to_ip().map_or(opts.port, |a| a.port());
+    let port = server.local_addr().port();
     let mut raw = [0u8; 24];
     getrandom::fill(&mut raw).map_err(|e| format!("no random token: {e}"))?;
     let token: String = raw.iter().map(|b| format!("{b:02x}")).collect();
@@ -83,9 +83,7 @@ pub fn serve(opts: &StudioOptions, registry: &Registry, store: &Store) -> Result
             server.unblock();
             r
         });
-        while let Ok(req) = server.recv() {
-            s.spawn(move || studio.handle(req));
-        }
+        server.serve(s, move |req| studio.handle(req));
         match watcher.join() {
             Ok(Ok(())) => Ok(()),
             Ok(Err(e)) => Err(e.to_string()),
@@ -136,10 +134,10 @@ struct Studio<'a> {
     edit_lock: Mutex<()>,
 }
 
-type Reply = Response<std::io::Cursor<Vec<u8>>>;
+type Reply = Response;
 
-fn header(k: &str, v: &str) -> Header {
-    Header::from_bytes(k.as_bytes(), v.as_bytes()).expect("ASCII header")
+fn header(k: &str, v: &str) -> (String, String) {
+    (k.to_string(), v.to_string())
 }
 
 fn text(code: u16, body: &str) -> Reply {
@@ -199,18 +197,11 @@ fn plain_relative(p: &str) -> bool {
 }
 
 fn read_body(req: &mut Request) -> Result<Json, Reply> {
-    let mut buf = Vec::new();
-    if req
-        .as_reader()
-        .take(MAX_BODY + 1)
-        .read_to_end(&mut buf)
-        .is_err()
-    {
-        return Err(text(400, "400: cannot read the request body\n"));
-    }
-    if buf.len() as u64 > MAX_BODY {
-        return Err(text(413, "413: request body too large\n"));
-    }
+    let buf = req.read_body(MAX_BODY).map_err(|e| match e {
+        BodyError::TooLarge => text(413, "413: request body too large\n"),
+        BodyError::NoLength => text(411, "411: a body needs its Content-Length\n"),
+        BodyError::Io => text(400, "400: cannot read the request body\n"),
+    })?;
     serde_json::from_slice(&buf)
         .map_err(|e| text(400, &format!("400: the body is not JSON: {e}\n")))
 }
@@ -379,12 +370,7 @@ impl Studio<'_> {
     /// The token (query, header or cookie; POSTs: header only) and a local `Host` (against DNS
     /// rebinding).
     fn authorise(&self, req: &Request, url: &str) -> Result<(), Reply> {
-        let head = |name: &'static str| {
-            req.headers()
-                .iter()
-                .find(|h| h.field.equiv(name))
-                .map(|h| h.value.as_str().to_string())
-        };
+        let head = |name: &'static str| req.header(name).map(str::to_string);
         let host_ok = head("Host").is_some_and(|h| {
             h == format!("127.0.0.1:{}", self.port) || h == format!("localhost:{}", self.port)
         });
@@ -704,8 +690,8 @@ impl Studio<'_> {
                 let _ = req.respond(text(code, &format!("{code}: {msg}\n")));
                 return;
             }
-            Ok(p) => match std::fs::File::open(&p) {
-                Ok(f) => Response::from_file(f)
+            Ok(p) => match std::fs::File::open(&p).and_then(Response::from_file) {
+                Ok(r) => r
                     .with_header(header("Content-Type", content_type(&p)))
                     .with_header(header("Cache-Control", "no-store")),
                 Err(_) => {
