@@ -27,6 +27,7 @@ use relievo_node::Registry;
 pub fn registry() -> Registry {
     let mut r = Registry::new();
     relievo_nodes_image::register(&mut r);
+    relievo_nodes_strokeset::register(&mut r);
     relievo_nodes_strokes::register(&mut r);
     relievo_nodes_metrics::register(&mut r);
     relievo_nodes_palette::register(&mut r);

@@ -32,7 +32,7 @@ use relievo_nodes_strokebench::hanzi::{Glyph, GlyphStroke, parse_path};
 use relievo_nodes_strokebench::painter::{PainterParams, paint};
 use relievo_nodes_strokebench::rng::Rng;
 use relievo_nodes_strokebench::scenes::{PaletteKind, palette, posterise, procedural};
-use relievo_nodes_strokes::folder::encode_folder;
+use relievo_nodes_strokeset::folder::encode_folder;
 use relievo_types::{Image, StrokeSet};
 use serde::{Deserialize, Serialize};
 

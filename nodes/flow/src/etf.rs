@@ -26,8 +26,8 @@
 //! visits the offsets of the disc in a fixed order for every pixel, so the result does not
 //! depend on the rayon thread count. Cost per iteration: `O(N · r²)`.
 
+use crate::FlowError;
 use crate::field::FlowField;
-use crate::{FlowError, prepare_grey};
 use rayon::prelude::*;
 use relievo_types::Image;
 use schemars::JsonSchema;
@@ -98,32 +98,10 @@ pub fn edge_tangent_flow(gray: &Image, params: &EtfParams) -> Result<FlowField, 
 /// # Errors
 /// [`FlowError`] for NaN/infinite or huge samples.
 pub fn initial_flow(gray: &Image, srgb_encode: bool) -> Result<FlowField, FlowError> {
-    let g = prepare_grey(gray, srgb_encode, 1.0)?;
-    let (w, h) = (g.w, g.h);
-    let (grad, mag) = sobel(&g.data, w, h);
-    let max = mag.iter().fold(0.0f32, |a, &b| a.max(b));
-    let magnitude: Vec<f32> = if max > 0.0 {
-        mag.iter().map(|&m| (m / max).min(1.0)).collect()
-    } else {
-        vec![0.0; w * h]
-    };
-    let tangent: Vec<[f32; 2]> = grad
-        .iter()
-        .zip(&mag)
-        .map(|(&[gx, gy], &m)| {
-            if m > 0.0 {
-                normalize([-gy, gx])
-            } else {
-                [0.0, 0.0]
-            }
-        })
-        .collect();
-    Ok(FlowField {
-        width: w,
-        height: h,
-        tangent,
-        magnitude,
-    })
+    Ok(relievo_nodes_image::gradient::initial_tangents(
+        gray,
+        srgb_encode,
+    )?)
 }
 
 /// Applies the update of Eq. 4.4 `params.iterations` times to `field` (radius
@@ -220,36 +198,7 @@ fn etf_pixel(t: &[[f32; 2]], e: &[f32], c: usize, offsets: &[isize]) -> [f32; 2]
     normalize([sx, sy])
 }
 
-/// `v / |v|`, or zero for a zero (or non-finite-length) vector.
-#[inline]
-pub(crate) fn normalize(v: [f32; 2]) -> [f32; 2] {
-    let n = v[0].hypot(v[1]);
-    if n > 0.0 && n.is_finite() {
-        [v[0] / n, v[1] / n]
-    } else {
-        [0.0, 0.0]
-    }
-}
-
-/// 3×3 Sobel gradient `(g_x, g_y)` (divided by 8, so a unit ramp has gradient 1) and its
-/// magnitude, with the border replicated.
-fn sobel(img: &[f32], w: usize, h: usize) -> (Vec<[f32; 2]>, Vec<f32>) {
-    let mut grad = vec![[0.0f32; 2]; w * h];
-    grad.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-        let ym = y.saturating_sub(1);
-        let yp = (y + 1).min(h - 1);
-        let (r0, r1, r2) = (&img[ym * w..][..w], &img[y * w..][..w], &img[yp * w..][..w]);
-        for (x, o) in out.iter_mut().enumerate() {
-            let xm = x.saturating_sub(1);
-            let xp = (x + 1).min(w - 1);
-            let gx = (r0[xp] + 2.0 * r1[xp] + r2[xp]) - (r0[xm] + 2.0 * r1[xm] + r2[xm]);
-            let gy = (r2[xm] + 2.0 * r2[x] + r2[xp]) - (r0[xm] + 2.0 * r0[x] + r0[xp]);
-            *o = [gx / 8.0, gy / 8.0];
-        }
-    });
-    let mag = grad.par_iter().map(|g| g[0].hypot(g[1])).collect();
-    (grad, mag)
-}
+pub(crate) use relievo_nodes_image::gradient::normalize;
 
 #[cfg(test)]
 mod tests {
@@ -278,15 +227,5 @@ mod tests {
                 assert!((tanh_form - ey / (ex + ey)).abs() < 1e-6);
             }
         }
-    }
-
-    #[test]
-    fn sobel_of_a_ramp() {
-        let img: Vec<f32> = (0..20).map(|i| (i % 5) as f32).collect();
-        let (g, m) = sobel(&img, 5, 4);
-        assert_eq!(g[7], [1.0, 0.0]);
-        assert_eq!(m[7], 1.0);
-        // Replicated border: half the slope at the edge columns.
-        assert_eq!(g[5], [0.5, 0.0]);
     }
 }

@@ -38,23 +38,26 @@
 
 pub mod etf;
 pub mod fdog;
-pub mod field;
 pub mod nodes;
 pub mod preview;
 mod trace;
 
 pub use etf::{EtfParams, edge_tangent_flow, initial_flow, refine_flow};
 pub use fdog::{FdogParams, coherent_lines, lines_mask, lines_preview};
-pub use field::{FieldError, FlowField};
 pub use nodes::register;
 pub use preview::flow_preview;
+/// The flow field value lives in `relievo-types` (DStroke and the layer solver read it too);
+/// re-exported at its old path.
+pub use relievo_types::flow as field;
+pub use relievo_types::flow::{FieldError, FlowField};
 
+use relievo_nodes_image::gradient::GreyError;
 use relievo_types::Image;
 use thiserror::Error;
 
 /// Largest absolute grey sample (after sRGB encoding and scaling) the filters accept; keeps
 /// every intermediate sum finite in `f32`.
-pub const MAX_SAMPLE: f32 = 1e15;
+pub const MAX_SAMPLE: f32 = relievo_nodes_image::gradient::MAX_SAMPLE;
 
 /// Why a flow computation failed.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -124,33 +127,23 @@ pub(crate) struct Grey {
     pub data: Vec<f32>,
 }
 
-/// The grey samples the filters work on: luminance of `img`, sRGB-encoded when `srgb_encode`,
-/// times `scale`; checked finite and within [`MAX_SAMPLE`].
+/// The grey samples the filters work on: [`relievo_nodes_image::gradient::grey_samples`].
 pub(crate) fn prepare_grey(img: &Image, srgb_encode: bool, scale: f32) -> Result<Grey, FlowError> {
-    let g = relievo_nodes_image::gray::gray(img);
-    let (w, h) = (g.width(), g.height());
-    let mut data = g.as_slice().to_vec();
-    for (i, v) in data.iter_mut().enumerate() {
-        if !v.is_finite() {
-            return Err(FlowError::NonFinite {
-                x: i % w,
-                y: i / w,
-                value: *v,
-            });
-        }
-        if srgb_encode {
-            *v = relievo_nodes_image::srgb::oetf(*v);
-        }
-        *v *= scale;
-        if v.abs() > MAX_SAMPLE {
-            return Err(FlowError::OutOfRange {
-                x: i % w,
-                y: i / w,
-                value: *v,
-            });
+    let data = relievo_nodes_image::gradient::grey_samples(img, srgb_encode, scale)?;
+    Ok(Grey {
+        w: img.width(),
+        h: img.height(),
+        data,
+    })
+}
+
+impl From<GreyError> for FlowError {
+    fn from(e: GreyError) -> Self {
+        match e {
+            GreyError::NonFinite { x, y, value } => FlowError::NonFinite { x, y, value },
+            GreyError::OutOfRange { x, y, value } => FlowError::OutOfRange { x, y, value },
         }
     }
-    Ok(Grey { w, h, data })
 }
 
 /// Unnormalised Gaussian `exp(−s² / 2σ²)`.

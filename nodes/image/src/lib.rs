@@ -1,5 +1,6 @@
 //! Plain image algorithms for relievo: file decoding and PNG encoding with exact sRGB
-//! handling ([`io`]), resampling ([`resize`]) and luminance ([`gray`]).
+//! handling ([`io`]), resampling ([`resize`]), luminance ([`gray`]) and gradients ([`gradient`]:
+//! Sobel, the initial edge tangents).
 //!
 //! # Colour conventions
 //!
@@ -17,6 +18,7 @@
 //!
 //! Bad input files give errors, never panics.
 
+pub mod gradient;
 pub mod gray;
 pub mod io;
 pub mod nodes;

@@ -378,7 +378,7 @@ impl Rag {
             })
             .collect();
         let prob = edge_values(edges);
-        let flow = relievo_nodes_flow::initial_flow(painting, true)
+        let flow = relievo_nodes_image::gradient::initial_tangents(painting, true)
             .map_err(|e| SegmentError::Shape(e.to_string()))?;
         let (tang, mag) = (flow.tangents(), flow.magnitudes());
 

@@ -8,8 +8,8 @@ use crate::trapped_ball::{
     TrappedBallParams, edge_mask, labels_to_regions, regions_to_labels, trapped_ball,
 };
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
-use relievo_nodes_strokes::Regions;
-use relievo_nodes_strokes::overlay::overlay_color;
+use relievo_nodes_strokeset::Regions;
+use relievo_nodes_strokeset::overlay::overlay_color;
 use relievo_types::{Image, StrokeSet};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};

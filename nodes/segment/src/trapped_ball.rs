@@ -22,7 +22,7 @@
 //! border. Every step is `O(N)` (the merge `O(N log N)`), whatever the number of regions.
 
 use crate::edt::{NO_SITE, distance_transform, feature_transform};
-use relievo_nodes_strokes::{NO_LAYER, RegionEntry, Regions};
+use relievo_nodes_strokeset::{NO_LAYER, RegionEntry, Regions};
 use relievo_types::Image;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap, VecDeque};

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use relievo_nodes_image::io::{EncodeOptions, encode_png};
 use relievo_nodes_metrics::{Regions, StrokeMetrics, evaluate_matched};
-use relievo_nodes_strokes::folder::load_folder;
+use relievo_nodes_strokeset::folder::load_folder;
 use serde::Serialize;
 
 use crate::sets::{PAINTING_FILE, SetKind, TRUTH_DIR, build_sample, sample_dir_name, set_dir};

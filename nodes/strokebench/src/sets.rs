@@ -15,7 +15,7 @@
 use std::path::{Path, PathBuf};
 
 use relievo_nodes_image::io::{BitDepth, EncodeOptions, Transfer, encode_png};
-use relievo_nodes_strokes::folder::encode_folder;
+use relievo_nodes_strokeset::folder::encode_folder;
 use serde::Serialize;
 
 use crate::calligraphy::{Inks, calligraphy};
@@ -222,7 +222,7 @@ pub enum SetError {
     Image(#[from] relievo_nodes_image::io::ImageIoError),
     /// The truth cannot be encoded.
     #[error(transparent)]
-    Strokes(#[from] relievo_nodes_strokes::folder::StrokesIoError),
+    Strokes(#[from] relievo_nodes_strokeset::folder::StrokesIoError),
 }
 
 fn info_json(info: &SampleInfo) -> Vec<u8> {

@@ -4,7 +4,7 @@
 
 use relievo_nodes_image::resize::{Filter, resize};
 use relievo_nodes_metrics::{Cover, Regions};
-use relievo_nodes_strokes::overlay::overlay_color;
+use relievo_nodes_strokeset::overlay::overlay_color;
 use relievo_types::{Image, StrokeSet};
 
 use crate::paper::to_rgb;

@@ -10,7 +10,7 @@ use relievo_nodes_strokebench::sets::{
     BACKGROUND_FILE, PAINTING_FILE, SetKind, TRUTH_DIR, build_sample, sample, sample_dir_name,
     set_dir,
 };
-use relievo_nodes_strokes::folder::load_folder;
+use relievo_nodes_strokeset::folder::load_folder;
 
 const SEED: u64 = 2019;
 

@@ -1,20 +1,21 @@
-//! The stroke-set folder format of relievo, and the `strokes.save` / `strokes.load` nodes.
+//! LStroke's region extraction (thesis §4.2): MSER (OpenCV-exact) and the modified MSER on
+//! layer opacity (Eq. 4.10/4.11), stroke seeds grown to their extent, crossing strokes split,
+//! and regions collected into a stroke set; nodes `strokes.mser`, `strokes.mser_coherent`,
+//! `strokes.collect`.
 //!
-//! A [`relievo_types::StrokeSet`] is stored as a folder that people can look at and tools can
-//! read back bit-exactly; see [`folder`] for the exact layout and precision of each file, and
-//! [`overlay`] for the human-readable `overlay.png`.
+//! The stroke-set folder format (`strokes.save` / `strokes.load`), the overlay and
+//! [`Regions`] live in `relievo-nodes-strokeset`; they are re-exported here at their old
+//! paths (`relievo_nodes_strokes::folder`, `::overlay`, `::regions`).
 
 pub mod collect;
 pub mod crossing;
 pub mod extent;
 pub mod fixtures;
-pub mod folder;
 pub mod mser;
 pub mod mser_coherent;
-pub mod nodes;
 pub mod nodes_lstroke;
-pub mod overlay;
-pub mod regions;
+
+pub use relievo_nodes_strokeset::{folder, overlay, regions};
 
 pub use collect::{CollectError, CollectParams, GrownParams, collect, collect_grown};
 pub use extent::{
@@ -27,6 +28,11 @@ pub use folder::{
 };
 pub use mser::{MserError, MserParams, Polarity, Region, mser};
 pub use mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
-pub use nodes::register;
 pub use nodes_lstroke::register_lstroke;
 pub use regions::{NO_LAYER, RegionEntry, Regions};
+
+/// Registers this crate's nodes: `strokes.mser`, `strokes.mser_coherent`, `strokes.collect`
+/// (`strokes.save` / `strokes.load` are registered by `relievo_nodes_strokeset::register`).
+pub fn register(r: &mut relievo_node::Registry) {
+    register_lstroke(r);
+}

@@ -118,19 +118,9 @@ pub enum MserError {
     },
 }
 
-/// One extremal region.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Region {
-    /// Row-major pixel indices `y * width + x`, sorted ascending.
-    pub pixels: Vec<u32>,
-    /// Threshold grey level: the region is the connected set of pixels with `I ≤ level`
-    /// (dark) or `I ≥ level` (bright).
-    pub level: u8,
-    /// Stability value (OpenCV's variation for [`mser`], Eq. 4.11's γ for the modified MSER).
-    pub variation: f32,
-    /// True for a bright-on-dark region.
-    pub bright: bool,
-}
+/// One extremal region (the type lives with [`Regions`](crate::Regions) in the stroke-set
+/// format crate, so that other node families read regions without this crate).
+pub use relievo_nodes_strokeset::Region;
 
 /// The checks [`MserParams`] and the modified MSER's parameters share: `delta ≤ 255`,
 /// `1 ≤ min_area ≤ max_area`.

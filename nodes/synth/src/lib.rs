@@ -97,7 +97,7 @@ pub enum SynthError {
     Resize(#[from] relievo_nodes_image::resize::ResizeError),
     /// The ground-truth stroke set cannot be written.
     #[error(transparent)]
-    Strokes(#[from] relievo_nodes_strokes::folder::StrokesIoError),
+    Strokes(#[from] relievo_nodes_strokeset::folder::StrokesIoError),
     /// The worker threads cannot be started.
     #[error("cannot start worker threads: {0}")]
     Threads(String),

@@ -33,7 +33,7 @@ use crate::augment::AugmentParams;
 use crate::library::{StrokeLibrary, StrokeTemplate, bilinear};
 use crate::rng::Rng;
 use crate::texture::{StrokeTexture, TextureParams};
-use relievo_nodes_strokes::folder::MAX_STROKE_ID;
+use relievo_nodes_strokeset::folder::MAX_STROKE_ID;
 
 /// Parameters of [`crate::paint`]: the painting loop (Algorithm 2), the lighting (line 21,
 /// rendering) and the augmentation (line 21, data augmentation).

@@ -4,7 +4,7 @@ use std::io;
 use std::path::Path;
 
 use relievo_nodes_image::io::{BitDepth, EncodeOptions, Transfer, encode_png};
-use relievo_nodes_strokes::folder::encode_folder;
+use relievo_nodes_strokeset::folder::encode_folder;
 use relievo_types::{Image, Stroke, StrokeSet};
 use serde::Serialize;
 

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use relievo_nodes_image::io::{ChannelMode, DecodeOptions, load};
 use relievo_nodes_image::srgb;
-use relievo_nodes_strokes::folder::load_folder;
+use relievo_nodes_strokeset::folder::load_folder;
 use relievo_nodes_synth::{
     CANVAS_FILE, Dataset, EDGES_FILE, HARD_ALPHA, HEIGHT_FILE, PaintParams, SAMPLE_FILE, Scenes,
     StrokeLibrary, paint, sample_dir_name, srgb_to_linear,

@@ -10,7 +10,6 @@ use crate::folder;
 /// Registers `strokes.save` and `strokes.load`.
 pub fn register(r: &mut Registry) {
     r.add::<Save>().add::<Load>();
-    crate::nodes_lstroke::register_lstroke(r);
 }
 
 /// Parameters of `strokes.load`.
@@ -146,16 +145,7 @@ mod tests {
     fn save_then_load_through_the_nodes() {
         let mut r = Registry::new();
         register(&mut r);
-        assert_eq!(
-            r.names(),
-            [
-                "strokes.collect",
-                "strokes.load",
-                "strokes.mser",
-                "strokes.mser_coherent",
-                "strokes.save"
-            ]
-        );
+        assert_eq!(r.names(), ["strokes.load", "strokes.save"]);
         let tmp = tempfile::tempdir().unwrap();
         let env = Env {
             base: tmp.path().to_owned(),

@@ -1,8 +1,22 @@
 //! [`Regions`]: the extremal regions found on an image or on the layers of a painting, as a
 //! cacheable graph value.
 
-use crate::mser::Region;
 use relievo_value::{DecodeError, Reader, Value, Writer};
+
+/// One extremal region as a region detector finds it (the output of LStroke's MSER,
+/// `relievo_nodes_strokes::mser`), before it is wrapped into [`Regions`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Region {
+    /// Row-major pixel indices `y * width + x`, sorted ascending.
+    pub pixels: Vec<u32>,
+    /// Threshold grey level: the region is the connected set of pixels with `I ≤ level`
+    /// (dark) or `I ≥ level` (bright).
+    pub level: u8,
+    /// Stability value (OpenCV's variation for MSER, Eq. 4.11's γ for the modified MSER).
+    pub variation: f32,
+    /// True for a bright-on-dark region.
+    pub bright: bool,
+}
 
 /// "Not from a layer" in [`RegionEntry::layer`].
 pub const NO_LAYER: u32 = u32::MAX;

@@ -1,7 +1,5 @@
-//! [`FlowField`]: an edge tangent flow (ETF) field, the value `flow.etf` outputs.
-//!
-//! Self-contained (it depends only on `relievo-value`, `thiserror` and `std`) so that it can
-//! move to `relievo-types` unchanged.
+//! [`FlowField`]: an edge tangent flow (ETF) field, the value `flow.etf` outputs and the layer
+//! solver and DStroke's region merging read (so it lives here, not in `nodes/flow`).
 
 use relievo_value::{DecodeError, Reader, Value, Writer};
 use thiserror::Error;
