@@ -33,8 +33,8 @@ pub fn registry() -> Registry {
     relievo_nodes_palette::register(&mut r);
     relievo_nodes_flow::register(&mut r);
     relievo_nodes_layers::register(&mut r);
-    relievo_nodes_relief::nodes::register(&mut r);
-    relievo_nodes_mesh::nodes::register(&mut r);
+    relievo_nodes_relief::register(&mut r);
+    relievo_nodes_mesh::register(&mut r);
     relievo_nodes_synth::register(&mut r);
     relievo_nodes_segment::register(&mut r);
     relievo_nodes_edgenet::register(&mut r);

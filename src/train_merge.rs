@@ -277,9 +277,8 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
     };
     let mut rows = Vec::new();
     let thesis = MergeParams {
-        threshold: f32::INFINITY,
-        min_share: 0.0,
-        background: None,
+        merge: false,
+        background: false,
         ..MergeParams::default()
     };
     rows.push(("thesis (no merge)".to_string(), score(&thesis)?));
@@ -287,7 +286,7 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
         let params = MergeParams {
             affinity: affinity.clone(),
             threshold: t,
-            background: Some(background.clone()),
+            background_model: background.clone(),
             ..MergeParams::default()
         };
         let s = score(&params)?;

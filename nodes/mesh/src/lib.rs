@@ -30,6 +30,7 @@ pub mod surface;
 mod gltf_validator_tests;
 
 pub use mesh::{BuildOptions, Mesh, MeshGroup, build_mesh};
+pub use nodes::register;
 
 /// Why a mesh could not be built, exported or rendered.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

@@ -13,17 +13,23 @@ use serde::{Deserialize, Serialize};
 /// semicircle of radius `w/2` (`f = s(w − s)`, `s` the distance across the strip).
 pub const PRESSURE: f64 = 2.0;
 
-/// Parameters of [`inflation`].
+/// Parameters of `relief.inflate` and of `inflation` and `inflation_with_cues`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct InflateParams {
-    /// Heights are `height_scale · √f`; 1 gives round (semicircular) cross-sections in pixels.
-    /// Surfaces from cues are `height_scale · f`.
+    /// Heights are `height_scale · √f` (no cues; 1 gives round, semicircular cross-sections
+    /// in pixels) or `height_scale · f` (with cues).
+    #[schemars(range(min = 0))]
     pub height_scale: f64,
-    /// With cues ([`crate::inflation_with_cues`]): weight `w_φ` per pixel of the heights
-    /// integrated from the slope cues against the smoothness of the curvature field (> 0; larger
-    /// follows the slope cues more closely, smaller gives a smoother surface of their height).
+    /// With cues: weight `w_φ` per pixel of the heights integrated from the slope cues against
+    /// the smoothness of the curvature field (> 0; larger follows the slope cues more closely,
+    /// smaller gives a smoother surface of their height).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub slope_weight: f64,
+    /// Optional cues file (RON, see `relievo_nodes_relief::cues`), relative to the graph
+    /// file; empty for none. Its content is part of the cache key. Read by the node only:
+    /// the functions take the parsed `Cues`.
+    pub cues: String,
 }
 
 impl Default for InflateParams {
@@ -31,6 +37,7 @@ impl Default for InflateParams {
         InflateParams {
             height_scale: 1.0,
             slope_weight: 0.01,
+            cues: String::new(),
         }
     }
 }

@@ -24,6 +24,8 @@ pub use inflate::{InflateParams, PRESSURE, PoissonSolver, inflate_mask, inflatio
 
 pub mod heightmap;
 pub mod nodes;
+
+pub use nodes::register;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]

@@ -87,43 +87,6 @@ impl Node for Displacement {
     }
 }
 
-/// Parameters of `relief.inflate`.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct InflateNodeParams {
-    /// Heights are `height_scale · √f` (no cues) or `height_scale · f` (with cues).
-    #[schemars(range(min = 0))]
-    pub height_scale: f64,
-    /// Weight per pixel of the heights integrated from slope cues (> 0).
-    #[schemars(extend("exclusiveMinimum" = 0))]
-    pub slope_weight: f64,
-    /// Optional cues file (RON, see `relievo_nodes_relief::cues`), relative to the graph
-    /// file; empty for none. Its content is part of the cache key.
-    pub cues: String,
-}
-
-impl Default for InflateNodeParams {
-    fn default() -> Self {
-        let p = InflateParams::default();
-        InflateNodeParams {
-            height_scale: p.height_scale,
-            slope_weight: p.slope_weight,
-            cues: String::new(),
-        }
-    }
-}
-
-impl InflateNodeParams {
-    /// The parameters of the inflation functions.
-    #[must_use]
-    pub fn inflate(&self) -> InflateParams {
-        InflateParams {
-            height_scale: self.height_scale,
-            slope_weight: self.slope_weight,
-        }
-    }
-}
-
 /// `relief.inflate`.
 pub struct Inflate;
 impl Node for Inflate {
@@ -137,29 +100,29 @@ impl Node for Inflate {
         instead the biharmonic surface with Δf = −2H at its curvature cues, f = 0 around it, \
         softly following the heights integrated from the curl-free gradient field fitted to \
         its slope cues; z = height_scale · f. Heights in pixels, 0 on the background.";
-    type Params = InflateNodeParams;
+    type Params = InflateParams;
     fn ports(p: &mut Ports) {
         p.input::<StrokeSet>("strokes", "the strokes (hard labels)")
             .output::<Image>("inflation", "1 channel, heights in pixels");
     }
-    fn reads(params: &InflateNodeParams) -> Vec<String> {
+    fn reads(params: &InflateParams) -> Vec<String> {
         if params.cues.is_empty() {
             Vec::new()
         } else {
             vec![params.cues.clone()]
         }
     }
-    fn run(params: &InflateNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &InflateParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let set = io.input::<StrokeSet>("strokes")?;
         let z = if params.cues.is_empty() {
-            inflation(set, &params.inflate())?
+            inflation(set, params)?
         } else {
             let path = io.resolve(&params.cues);
             let text = std::fs::read_to_string(&path).map_err(|e| {
                 NodeError::msg(format!("cannot read cues file {}: {e}", path.display()))
             })?;
             let cues = Cues::parse(&text, &path.display().to_string())?;
-            inflation_with_cues(set, &params.inflate(), &cues)?
+            inflation_with_cues(set, params, &cues)?
         };
         io.set("inflation", z);
         Ok(())

@@ -319,7 +319,7 @@ fn the_node_reads_its_cues_file() {
     let mut r = Registry::new();
     nodes::register(&mut r);
     let kind = r.get("relief.inflate").unwrap();
-    let params = nodes::InflateNodeParams {
+    let params = InflateParams {
         cues: "cues.ron".into(),
         ..Default::default()
     };
@@ -339,7 +339,7 @@ fn the_node_reads_its_cues_file() {
     );
     // A missing file and a bad one are errors naming the file.
     let mut io = Io::new("i", &inputs, &kind.outputs, &env);
-    let missing = nodes::InflateNodeParams {
+    let missing = InflateParams {
         cues: "nope.ron".into(),
         ..Default::default()
     };
@@ -351,7 +351,7 @@ fn the_node_reads_its_cues_file() {
     )
     .unwrap();
     let mut io = Io::new("i", &inputs, &kind.outputs, &env);
-    let bad = nodes::InflateNodeParams {
+    let bad = InflateParams {
         cues: "bad.ron".into(),
         ..Default::default()
     };

@@ -102,35 +102,54 @@ impl Logistic {
     }
 }
 
-/// Parameters of [`merge_regions`].
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters of `segment.merge` and of `merge_regions`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct MergeParams {
-    /// The merge affinity over [`PAIR_FEATURES`].
-    pub affinity: Logistic,
-    /// Pairs are merged while the highest affinity is at least this (above 1: no merging).
+    /// Merge regions at all. `false` passes the regions through as they are, and with
+    /// `background: false` too the graph is the thesis's segmentation (§5.3) unchanged.
+    pub merge: bool,
+    /// Adjacent regions are merged, most affine pair first, while their affinity (the
+    /// probability that they are parts of one stroke) is at least this (above 1: no merging).
     pub threshold: f32,
-    /// Width in pixels of the colour bands on either side of a shared boundary.
+    /// Width in pixels of the colour bands compared on either side of a boundary.
     pub band: u32,
-    /// Regions smaller than this share of the image are merged into their most affine
-    /// neighbour at the end (0: none).
+    /// Regions smaller than this share of the image (0.0003 = 0.03 %) are merged into their
+    /// most affine neighbour at the end, so that specks do not become strokes (0: none).
     pub min_share: f32,
-    /// The background model over [`REGION_FEATURES`], or `None` to keep every region.
-    pub background: Option<Logistic>,
-    /// A region whose background probability is above this gets label 0.
+    /// The affinity model: `bias` and one weight per pair feature (`edge_mean`,
+    /// `edge_strong`, `band_dl`, `band_dab`, `mean_de`, `texture_diff`, `texture_max`,
+    /// `flow_agree`, `flow_coherence`, `enclosure`, `small_size`, `size_ratio`,
+    /// `continuation`: `PAIR_FEATURES`; see the crate docs). The default was fitted on
+    /// synthetic paintings (`nodes/segment/README.md`).
+    pub affinity: Logistic,
+    /// Remove the background (paper, canvas): regions the background model rates above
+    /// `background_threshold` get no stroke.
+    pub background: bool,
+    /// The background model: `bias` and one weight per region feature (`lightness`,
+    /// `chroma`, `texture`, `edge_inside`, `frame_share`, `area_share`, `frame_de`,
+    /// `light_rank`, `lightness_sq`: `REGION_FEATURES`).
+    pub background_model: Logistic,
+    /// A region whose background probability is above this is background (label 0).
     pub background_threshold: f32,
-    /// Paper showing through a stroke (dry-brush gaps, thin bristle streaks) leaves the
-    /// stroke: see [`paper_gaps`]. Only when some background was found.
+    /// Take out of each stroke the pixels where the paper shows through it (dry-brush gaps,
+    /// faint bristle streaks): with the paper's colour `B` estimated from the background
+    /// around and the stroke's colour `K`, pixels less than halfway from `B` to `K` (opacity
+    /// under 0.5 in `C = α K + (1 − α) B`) are no longer the stroke's (`paper_gaps`).
+    /// Needs `background`.
     pub gaps: bool,
 }
 
 impl Default for MergeParams {
     fn default() -> Self {
         MergeParams {
-            affinity: default_affinity(),
+            merge: true,
             threshold: 0.2,
             band: 3,
             min_share: 0.0003,
-            background: Some(default_background()),
+            affinity: default_affinity(),
+            background: true,
+            background_model: default_background(),
             background_threshold: 0.5,
             gaps: true,
         }
@@ -895,16 +914,23 @@ pub fn merge_regions(
     labels: &[u32],
     p: &MergeParams,
 ) -> Result<Vec<u32>, SegmentError> {
-    if p.threshold.is_nan()
+    // `merge: false` is a threshold no affinity reaches and no speck merging.
+    let (threshold, min_share) = if p.merge {
+        (p.threshold, p.min_share)
+    } else {
+        (f32::INFINITY, 0.0)
+    };
+    let background_model = p.background.then_some(&p.background_model);
+    if threshold.is_nan()
         || !(0.0..=1.0).contains(&p.background_threshold)
-        || !(0.0..1.0).contains(&p.min_share)
+        || !(0.0..1.0).contains(&min_share)
     {
         return Err(SegmentError::Params(format!(
             "threshold {} must be a number (above 1: no merging), background_threshold {} and min_share {} in [0, 1]",
-            p.threshold, p.background_threshold, p.min_share
+            threshold, p.background_threshold, min_share
         )));
     }
-    if let Some(bg) = &p.background {
+    if let Some(bg) = background_model {
         bg.check("the background model", REGION_FEATURES.len())?;
     }
     let mut rag = Rag::new(painting, edges, labels, p.band)?;
@@ -912,10 +938,10 @@ pub fn merge_regions(
     merge_greedy(
         &mut rag,
         &p.affinity,
-        p.threshold,
-        f64::from(p.min_share) * total,
+        threshold,
+        f64::from(min_share) * total,
     )?;
-    let background: Vec<bool> = match &p.background {
+    let background: Vec<bool> = match background_model {
         Some(bg) => (0..rag.regs.len() as u32)
             .map(|r| {
                 rag.alive[r as usize] && bg.prob(&rag.region_features(r)) > p.background_threshold
@@ -924,7 +950,7 @@ pub fn merge_regions(
         None => vec![false; rag.regs.len()],
     };
     let mut merged = rag.relabel(labels, &|r| background[r as usize]);
-    if p.gaps {
+    if p.gaps && p.background {
         paper_gaps(painting, &mut merged);
     }
     Ok(renumber_keep_zero(&merged))
@@ -1227,11 +1253,13 @@ mod tests {
     fn a_weak_boundary_between_like_colours_is_merged_a_strong_one_is_not() {
         let (painting, edges, labels) = three_regions();
         let p = MergeParams {
+            merge: true,
             affinity: simple_affinity(),
             threshold: 0.5,
             band: 3,
             min_share: 0.0,
-            background: None,
+            background: false,
+            background_model: default_background(),
             background_threshold: 0.5,
             gaps: false,
         };
@@ -1296,14 +1324,16 @@ mod tests {
         let mut weights = vec![0.0; REGION_FEATURES.len()];
         weights[4] = 20.0; // frame_share
         let p = MergeParams {
+            merge: true,
             affinity: simple_affinity(),
             threshold: 2.0,
             band: 2,
             min_share: 0.0,
-            background: Some(Logistic {
+            background: true,
+            background_model: Logistic {
                 bias: -5.0,
                 weights,
-            }),
+            },
             background_threshold: 0.5,
             gaps: false,
         };
@@ -1317,11 +1347,13 @@ mod tests {
         let (painting, edges, mut labels) = three_regions();
         labels[5 * 30 + 20] = 4; // a one-pixel speck inside region 3
         let p = MergeParams {
+            merge: true,
             affinity: simple_affinity(),
             threshold: 2.0,
             band: 2,
             min_share: 0.01,
-            background: None,
+            background: false,
+            background_model: default_background(),
             background_threshold: 0.5,
             gaps: false,
         };
@@ -1334,6 +1366,7 @@ mod tests {
     fn bad_sizes_and_models_are_errors() {
         let (painting, edges, labels) = three_regions();
         let p = MergeParams {
+            merge: true,
             affinity: Logistic {
                 bias: 0.0,
                 weights: vec![1.0],
@@ -1341,12 +1374,14 @@ mod tests {
             threshold: 0.5,
             band: 2,
             min_share: 0.0,
-            background: None,
+            background: false,
+            background_model: default_background(),
             background_threshold: 0.5,
             gaps: false,
         };
         assert!(merge_regions(&painting, &edges, &labels, &p).is_err());
         let p = MergeParams {
+            merge: true,
             affinity: simple_affinity(),
             ..p
         };

@@ -2,8 +2,8 @@
 //! `segment.soft_guided`, thin adapters over [`crate::trapped_ball()`],
 //! [`crate::merge_regions`] and [`crate::soft_segment`].
 
-use crate::merge::{Logistic, MergeParams, merge_regions};
-use crate::soft::{GuideSpace, SoftParams, soft_segment};
+use crate::merge::{MergeParams, merge_regions};
+use crate::soft::{SoftParams, soft_segment};
 use crate::trapped_ball::{
     TrappedBallParams, edge_mask, labels_to_regions, regions_to_labels, trapped_ball,
 };
@@ -11,44 +11,10 @@ use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_strokeset::Regions;
 use relievo_nodes_strokeset::overlay::overlay_color;
 use relievo_types::{Image, StrokeSet};
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 
 /// Registers `segment.trapped_ball`, `segment.merge` and `segment.soft_guided`.
 pub fn register(r: &mut Registry) {
     r.add::<TrappedBall>().add::<Merge>().add::<SoftGuided>();
-}
-
-/// Parameters of `segment.trapped_ball`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct TrappedBallNodeParams {
-    /// A pixel is an edge when its value (channel 0 of a grey image, linear luminance of a
-    /// colour one) is above this.
-    pub threshold: f32,
-    /// Ball radii in pixels, largest first: a ball of radius r does not pass edge gaps
-    /// narrower than about 2r.
-    #[schemars(length(min = 1, max = 64), inner(range(min = 1, max = 1024)))]
-    pub radii: Vec<u32>,
-    /// Smallest region in non-edge pixels: smaller ball components wait for the next radius,
-    /// smaller final regions are merged into the neighbour sharing the longest border.
-    pub min_area: u32,
-    /// After each radius, regions grow through the free pixels by at most this many steps
-    /// (default: unlimited, until they meet edges or each other), so that stroke parts too
-    /// thin for the ball join their stroke instead of becoming regions of their own.
-    pub grow: u32,
-}
-
-impl Default for TrappedBallNodeParams {
-    fn default() -> Self {
-        let p = TrappedBallParams::default();
-        TrappedBallNodeParams {
-            threshold: 0.5,
-            radii: p.radii,
-            min_area: p.min_area as u32,
-            grow: p.grow,
-        }
-    }
 }
 
 /// Region colours, edge pixels darkened.
@@ -76,7 +42,7 @@ impl Node for TrappedBall {
         flood-filled, edge pixels go to the region that reaches them first, and small regions \
         are merged into their longest-border neighbour. Every pixel ends in exactly one \
         4-connected region; region k of the output is stroke id k + 1.";
-    type Params = TrappedBallNodeParams;
+    type Params = TrappedBallParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>(
             "edges",
@@ -88,95 +54,14 @@ impl Node for TrappedBall {
         )
         .output::<Image>("preview", "regions in overlay colours, edges darkened");
     }
-    fn run(params: &TrappedBallNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &TrappedBallParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let edges = io.input::<Image>("edges")?;
         let (w, h) = (edges.width(), edges.height());
         let mask = edge_mask(edges, params.threshold);
-        let p = TrappedBallParams {
-            radii: params.radii.clone(),
-            min_area: params.min_area as usize,
-            grow: params.grow,
-        };
-        let labels = trapped_ball(&mask, w, h, &p)?;
+        let labels = trapped_ball(&mask, w, h, params)?;
         io.set("preview", preview(&labels, &mask, w, h));
         io.set("regions", labels_to_regions(&labels, w as u32, h as u32));
         Ok(())
-    }
-}
-
-/// Parameters of `segment.merge`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct MergeNodeParams {
-    /// Merge regions at all. `false` passes the regions through as they are, and with
-    /// `background: false` too the graph is the thesis's segmentation (§5.3) unchanged.
-    pub merge: bool,
-    /// Adjacent regions are merged, most affine pair first, while their affinity (the
-    /// probability that they are parts of one stroke) is at least this.
-    pub threshold: f32,
-    /// Width in pixels of the colour bands compared on either side of a boundary.
-    pub band: u32,
-    /// Regions smaller than this share of the image (0.0003 = 0.03 %) are merged into their
-    /// most affine neighbour at the end, so that specks do not become strokes.
-    pub min_share: f32,
-    /// The affinity model: `bias` and one weight per pair feature (`edge_mean`,
-    /// `edge_strong`, `band_dl`, `band_dab`, `mean_de`, `texture_diff`, `texture_max`,
-    /// `flow_agree`, `flow_coherence`, `enclosure`, `small_size`, `size_ratio`,
-    /// `continuation`; see the crate docs). The default was fitted on synthetic paintings
-    /// (`nodes/segment/README.md`).
-    pub affinity: Logistic,
-    /// Remove the background (paper, canvas): regions the background model rates above
-    /// `background_threshold` get no stroke.
-    pub background: bool,
-    /// The background model: `bias` and one weight per region feature (`lightness`,
-    /// `chroma`, `texture`, `edge_inside`, `frame_share`, `area_share`, `frame_de`,
-    /// `light_rank`, `lightness_sq`).
-    pub background_model: Logistic,
-    /// A region whose background probability is above this is background.
-    pub background_threshold: f32,
-    /// Take out of each stroke the pixels where the paper shows through it (dry-brush gaps,
-    /// faint bristle streaks): with the paper's colour `B` estimated from the background
-    /// around and the stroke's colour `K`, pixels less than halfway from `B` to `K` (opacity
-    /// under 0.5 in `C = α K + (1 − α) B`) are no longer the stroke's. Needs `background`.
-    pub gaps: bool,
-}
-
-impl Default for MergeNodeParams {
-    fn default() -> Self {
-        let p = MergeParams::default();
-        MergeNodeParams {
-            merge: true,
-            threshold: p.threshold,
-            band: p.band,
-            min_share: p.min_share,
-            affinity: p.affinity,
-            background: p.background.is_some(),
-            background_model: p
-                .background
-                .unwrap_or_else(crate::merge::default_background),
-            background_threshold: p.background_threshold,
-            gaps: p.gaps,
-        }
-    }
-}
-
-impl MergeNodeParams {
-    /// The algorithm's parameters.
-    #[must_use]
-    pub fn to_params(&self) -> MergeParams {
-        MergeParams {
-            affinity: self.affinity.clone(),
-            threshold: if self.merge {
-                self.threshold
-            } else {
-                f32::INFINITY
-            },
-            band: self.band,
-            min_share: if self.merge { self.min_share } else { 0.0 },
-            background: self.background.then(|| self.background_model.clone()),
-            background_threshold: self.background_threshold,
-            gaps: self.gaps && self.background,
-        }
     }
 }
 
@@ -193,7 +78,7 @@ impl Node for Merge {
         `min_share` of the image join their most affine neighbour. Then regions a logistic \
         background model rates as paper or canvas are dropped (label 0: no stroke). Region k \
         of the output is stroke id k + 1.";
-    type Params = MergeNodeParams;
+    type Params = MergeParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>("painting", "the painting (linear RGB)")
             .input::<Image>("edges", "edge probability, e.g. edges.predict's edges")
@@ -204,7 +89,7 @@ impl Node for Merge {
             )
             .output::<Image>("preview", "regions in overlay colours, background black");
     }
-    fn run(params: &MergeNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &MergeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let painting = io.input::<Image>("painting")?;
         let edges = io.input::<Image>("edges")?;
         let regions = io.input::<Regions>("regions")?;
@@ -221,7 +106,7 @@ impl Node for Merge {
             )));
         }
         let labels = regions_to_labels(regions)?;
-        let merged = merge_regions(painting, edges, &labels, &params.to_params())?;
+        let merged = merge_regions(painting, edges, &labels, params)?;
         let pv = merged
             .iter()
             .flat_map(|&l| if l == 0 { [0.0; 3] } else { overlay_color(l) })
@@ -232,46 +117,6 @@ impl Node for Merge {
         );
         io.set("regions", labels_to_regions(&merged, w as u32, h as u32));
         Ok(())
-    }
-}
-
-/// Colour space of the guide of `segment.soft_guided`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-pub enum Guide {
-    /// sRGB-encoded painting values in [0, 1].
-    #[default]
-    Srgb,
-    /// Linear-light painting values.
-    Linear,
-}
-
-/// Parameters of `segment.soft_guided`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct SoftGuidedParams {
-    /// Guided filter window radius r (window 2r + 1): the width of the soft transition.
-    #[schemars(range(max = 1024))]
-    pub radius: u32,
-    /// Guided filter regulariser ε on [0, 1] guide values squared: colour variance below it
-    /// is smoothed over, above it the alpha follows the colour edges.
-    #[schemars(extend("exclusiveMinimum" = 0))]
-    pub eps: f32,
-    /// Colour space of the guide.
-    pub guide: Guide,
-    /// Opacities below this become 0.
-    #[schemars(range(min = 0, max = 1))]
-    pub floor: f32,
-}
-
-impl Default for SoftGuidedParams {
-    fn default() -> Self {
-        let p = SoftParams::default();
-        SoftGuidedParams {
-            radius: p.radius as u32,
-            eps: p.eps,
-            guide: Guide::Srgb,
-            floor: p.floor,
-        }
     }
 }
 
@@ -286,13 +131,13 @@ impl Node for SoftGuided {
         covariance per window) in its box grown by 2·radius; the clamped result is the \
         stroke's alpha, the region's mean colour its colour. Region k is stroke id k + 1; the \
         label map is the regions'.";
-    type Params = SoftGuidedParams;
+    type Params = SoftParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>("painting", "the painting (linear RGB), guide of the filter")
             .input::<Regions>("regions", "hard regions, e.g. segment.trapped_ball")
             .output::<StrokeSet>("strokes", "strokes with soft alpha, hard labels, painting");
     }
-    fn run(params: &SoftGuidedParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &SoftParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let painting = io.input::<Image>("painting")?;
         let regions = io.input::<Regions>("regions")?;
         if (regions.width as usize, regions.height as usize)
@@ -307,16 +152,7 @@ impl Node for SoftGuided {
             )));
         }
         let labels = regions_to_labels(regions)?;
-        let p = SoftParams {
-            radius: params.radius as usize,
-            eps: params.eps,
-            guide: match params.guide {
-                Guide::Srgb => GuideSpace::Srgb,
-                Guide::Linear => GuideSpace::Linear,
-            },
-            floor: params.floor,
-        };
-        io.set("strokes", soft_segment(painting, &labels, &p)?);
+        io.set("strokes", soft_segment(painting, &labels, params)?);
         Ok(())
     }
 }
@@ -372,7 +208,7 @@ mod tests {
         let mut inputs = BTreeMap::new();
         inputs.insert("edges", AnyValue::new(edges));
         let mut io = Io::new("tb", &inputs, &kind.outputs, &env);
-        TrappedBall::run(&TrappedBallNodeParams::default(), &mut io).unwrap();
+        TrappedBall::run(&TrappedBallParams::default(), &mut io).unwrap();
         let out = io.into_outputs();
         let regions = out["regions"].downcast_ref::<Regions>().unwrap().clone();
         assert_eq!(regions.regions.len(), 2);
@@ -391,7 +227,7 @@ mod tests {
         inputs.insert("painting", AnyValue::new(painting));
         inputs.insert("regions", AnyValue::new(regions));
         let mut io = Io::new("sg", &inputs, &kind.outputs, &env);
-        SoftGuided::run(&SoftGuidedParams::default(), &mut io).unwrap();
+        SoftGuided::run(&SoftParams::default(), &mut io).unwrap();
         let out = io.into_outputs();
         let set = out["strokes"].downcast_ref::<StrokeSet>().unwrap();
         assert_eq!(set.strokes.len(), 2);
@@ -404,7 +240,7 @@ mod tests {
         inputs2.insert("painting", AnyValue::new(Image::filled(5, 5, 3, 0.5)));
         inputs2.insert("regions", inputs["regions"].clone());
         let mut io = Io::new("sg", &inputs2, &kind.outputs, &env);
-        let e = SoftGuided::run(&SoftGuidedParams::default(), &mut io).unwrap_err();
+        let e = SoftGuided::run(&SoftParams::default(), &mut io).unwrap_err();
         assert!(e.message().contains("5x5"), "{e}");
     }
 }

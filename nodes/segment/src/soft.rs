@@ -7,9 +7,11 @@ use crate::trapped_ball::SegmentError;
 use rayon::prelude::*;
 use relievo_nodes_image::srgb::oetf;
 use relievo_types::{Image, Stroke, StrokeSet};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 /// Colour space of the guide image.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub enum GuideSpace {
     /// The painting's sRGB-encoded values in `[0, 1]` (what the thesis's code, reading 8-bit
     /// files, filtered with).
@@ -19,16 +21,21 @@ pub enum GuideSpace {
     Linear,
 }
 
-/// Parameters of [`soft_segment`].
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters of `segment.soft_guided` and of `soft_segment`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct SoftParams {
-    /// Window radius `r` of the guided filter (windows are `2r + 1` pixels wide).
-    pub radius: usize,
-    /// Regulariser `ε` of the guided filter, on guide values in `[0, 1]` squared.
+    /// Guided filter window radius r (window 2r + 1): the width of the soft transition.
+    #[schemars(range(max = 1024))]
+    pub radius: u32,
+    /// Guided filter regulariser ε on [0, 1] guide values squared: colour variance below it
+    /// is smoothed over, above it the alpha follows the colour edges.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub eps: f32,
     /// Colour space of the guide.
     pub guide: GuideSpace,
-    /// Opacities below this are set to 0 (the filter leaves small ripples around a stroke).
+    /// Opacities below this become 0 (the filter leaves small ripples around a stroke).
+    #[schemars(range(min = 0, max = 1))]
     pub floor: f32,
 }
 
@@ -156,8 +163,9 @@ pub fn soft_segment(
     let ids: Vec<u32> = (1..=max as u32)
         .filter(|&l| stats[l as usize].count > 0)
         .collect();
-    let guide = ColorGuide::new(&rgb, w, h, p.radius, p.eps);
-    let grow = 2 * p.radius;
+    let radius = p.radius as usize;
+    let guide = ColorGuide::new(&rgb, w, h, radius, p.eps);
+    let grow = 2 * radius;
     // Regions are many and mostly small: each rayon job reuses one filter scratch (its rows
     // of running sums) across its regions; the result does not depend on it.
     let strokes: Vec<Stroke> = ids

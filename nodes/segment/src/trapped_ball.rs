@@ -24,6 +24,8 @@
 use crate::edt::{NO_SITE, distance_transform, feature_transform};
 use relievo_nodes_strokeset::{NO_LAYER, RegionEntry, Regions};
 use relievo_types::Image;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap, VecDeque};
 
@@ -38,27 +40,36 @@ pub enum SegmentError {
     Params(String),
 }
 
-/// Parameters of [`trapped_ball`].
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters of `segment.trapped_ball` and of `trapped_ball` (the node first makes the
+/// edge mask with `edge_mask` at `threshold`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrappedBallParams {
-    /// Ball radii in pixels, used in this order (largest first is the method; 0 is skipped).
-    /// Default `[2, 1]`: on 256-pixel synthetic paintings (`tests/synthetic.rs`) it scored a
-    /// higher mean IoU than `[5, 3, 2, 1]` and `[3, 2, 1]`, both on the true edge maps and
-    /// on edge maps with 3-pixel gaps.
+    /// A pixel is an edge when its value (channel 0 of a grey image, linear luminance of a
+    /// colour one) is above this. (Used where the edge mask is made from an edge map, as the
+    /// node does with `edge_mask`; `trapped_ball` takes the mask.)
+    pub threshold: f32,
+    /// Ball radii in pixels, largest first: a ball of radius r does not pass edge gaps
+    /// narrower than about 2r (used in this order; 0 is skipped). Default `[2, 1]`: on
+    /// 256-pixel synthetic paintings (`tests/synthetic.rs`) it scored a higher mean IoU than
+    /// `[5, 3, 2, 1]` and `[3, 2, 1]`, both on the true edge maps and on edge maps with
+    /// 3-pixel gaps.
+    #[schemars(length(min = 1, max = 64), inner(range(min = 1, max = 1024)))]
     pub radii: Vec<u32>,
-    /// Smallest region, in non-edge pixels: smaller ball components are released for the
-    /// next radius, and smaller final regions are merged into a neighbour.
-    pub min_area: usize,
-    /// After each radius, the regions grow (breadth-first, 4-connected, all at once) through
-    /// the free pixels by at most this many steps (`u32::MAX`: until they meet edges or each
-    /// other), so that parts of a stroke too thin for the ball join their stroke instead of
-    /// becoming regions of their own at a smaller radius.
+    /// Smallest region in non-edge pixels: smaller ball components wait for the next radius,
+    /// smaller final regions are merged into the neighbour sharing the longest border.
+    pub min_area: u32,
+    /// After each radius, regions grow (breadth-first, 4-connected, all at once) through the
+    /// free pixels by at most this many steps (default: unlimited, until they meet edges or
+    /// each other), so that stroke parts too thin for the ball join their stroke instead of
+    /// becoming regions of their own.
     pub grow: u32,
 }
 
 impl Default for TrappedBallParams {
     fn default() -> Self {
         TrappedBallParams {
+            threshold: 0.5,
             radii: vec![2, 1],
             min_area: 16,
             grow: u32::MAX,
@@ -156,7 +167,7 @@ pub fn trapped_ball(
         return Ok(Vec::new());
     }
     let (w, h) = (width, height);
-    let min_area = p.min_area.max(1);
+    let min_area = (p.min_area as usize).max(1);
     let mut labels = vec![0u32; n];
     let mut next = 1u32;
 
