@@ -13,7 +13,7 @@ pub mod extent;
 pub mod fixtures;
 pub mod mser;
 pub mod mser_coherent;
-pub mod nodes_lstroke;
+pub mod nodes;
 
 pub use relievo_nodes_strokeset::{folder, overlay, regions};
 
@@ -28,11 +28,5 @@ pub use folder::{
 };
 pub use mser::{MserError, MserParams, Polarity, Region, mser};
 pub use mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
-pub use nodes_lstroke::register_lstroke;
+pub use nodes::register;
 pub use regions::{NO_LAYER, RegionEntry, Regions};
-
-/// Registers this crate's nodes: `strokes.mser`, `strokes.mser_coherent`, `strokes.collect`
-/// (`strokes.save` / `strokes.load` are registered by `relievo_nodes_strokeset::register`).
-pub fn register(r: &mut relievo_node::Registry) {
-    register_lstroke(r);
-}

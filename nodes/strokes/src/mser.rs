@@ -36,15 +36,19 @@
 //! 5.x since opencv/opencv#29653; 5.0.0 compared it with the variation and found nothing) — it
 //! does not prune grey-image regions; OpenCV uses it only for colour (MSCR) images.
 
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// "No node / no pixel".
 pub(crate) const NONE: u32 = u32::MAX;
 
 /// Which extremal regions to look for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub enum Polarity {
-    /// Both passes, dark regions first (OpenCV's default).
+    /// Dark-on-bright and bright-on-dark, dark regions first (OpenCV's default on grey
+    /// images).
+    #[default]
     Both,
     /// Only dark-on-bright regions (`I ≤ level` inside).
     Dark,
@@ -52,21 +56,27 @@ pub enum Polarity {
     Bright,
 }
 
-/// Parameters of [`mser`]; the defaults are OpenCV's `MSER::create()` defaults.
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters of `strokes.mser` and of [`mser`]; the defaults are OpenCV's `MSER::create()`
+/// defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct MserParams {
-    /// Δ, the grey-level range over which stability is measured (OpenCV `delta`, 5).
+    /// Δ: grey levels over which stability is measured (OpenCV `delta`, 5).
+    #[schemars(range(min = 1, max = 255))]
     pub delta: u32,
-    /// Smallest region, in pixels (OpenCV `min_area`, 60).
+    /// Smallest region, pixels (OpenCV `min_area`, 60).
+    #[schemars(range(min = 1))]
     pub min_area: u32,
-    /// Largest region, in pixels (OpenCV `max_area`, 14400).
+    /// Largest region, pixels (OpenCV `max_area`, 14400).
     pub max_area: u32,
-    /// Largest accepted variation (OpenCV `max_variation`, 0.25).
+    /// Largest accepted area variation (OpenCV `max_variation`, 0.25).
+    #[schemars(range(min = 0))]
     pub max_variation: f64,
-    /// OpenCV `min_diversity` (0.2): validated to lie in `[0, 1]`, unused on grey images (see
-    /// the module documentation).
+    /// OpenCV's `min_diversity` (0.2; accepted in [0, 1]; OpenCV ignores it on grey images,
+    /// see the module documentation).
+    #[schemars(range(min = 0, max = 1))]
     pub min_diversity: f64,
-    /// Which passes to run.
+    /// Which regions.
     pub polarity: Polarity,
 }
 

@@ -7,7 +7,7 @@ use crate::crossing::CrossingParams;
 use crate::extent::{
     ExtentParams, SeedParams, bottom_is_ground, bottom_visible, persistence_seeds, with_lines,
 };
-use crate::mser::{MserParams, Polarity, Region, mser};
+use crate::mser::{MserParams, Region, mser};
 use crate::mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
 use crate::overlay::overlay_color;
 use crate::regions::{NO_LAYER, Regions};
@@ -19,7 +19,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Registers `strokes.mser`, `strokes.mser_coherent` and `strokes.collect`.
-pub fn register_lstroke(r: &mut Registry) {
+pub fn register(r: &mut Registry) {
     r.add::<Mser>().add::<MserCoherent>().add::<Collect>();
 }
 
@@ -63,54 +63,6 @@ fn regions_preview(regions: &Regions, gray: &[f32]) -> Image {
     Image::from_vec(w, h, 3, data).expect("sizes agree")
 }
 
-/// Which extremal regions `strokes.mser` looks for.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-pub enum MserPolarity {
-    /// Dark-on-bright and bright-on-dark (OpenCV's default on grey images).
-    #[default]
-    Both,
-    /// Dark regions only.
-    Dark,
-    /// Bright regions only.
-    Bright,
-}
-
-/// Parameters of `strokes.mser` (OpenCV's `MSER_create()` defaults).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct MserNodeParams {
-    /// Δ: grey levels over which stability is measured.
-    #[schemars(range(min = 1, max = 255))]
-    pub delta: u32,
-    /// Smallest region, pixels.
-    #[schemars(range(min = 1))]
-    pub min_area: u32,
-    /// Largest region, pixels.
-    pub max_area: u32,
-    /// Largest accepted area variation.
-    #[schemars(range(min = 0))]
-    pub max_variation: f64,
-    /// OpenCV's min_diversity (accepted in [0, 1]; OpenCV ignores it on grey images).
-    #[schemars(range(min = 0, max = 1))]
-    pub min_diversity: f64,
-    /// Which regions.
-    pub polarity: MserPolarity,
-}
-
-impl Default for MserNodeParams {
-    fn default() -> Self {
-        let p = MserParams::default();
-        MserNodeParams {
-            delta: p.delta,
-            min_area: p.min_area,
-            max_area: p.max_area,
-            max_variation: p.max_variation,
-            min_diversity: p.min_diversity,
-            polarity: MserPolarity::Both,
-        }
-    }
-}
-
 /// `strokes.mser`.
 pub struct Mser;
 impl Node for Mser {
@@ -119,28 +71,16 @@ impl Node for Mser {
     const DOC: &'static str = "Maximally stable extremal regions of a grey image (thesis §4.2.1; \
         Nistér & Stewénius' linear-time component tree), with OpenCV's parameters and results: \
         colour input is reduced to 8-bit grey as OpenCV's BGR2GRAY does. Regions carry no layer.";
-    type Params = MserNodeParams;
+    type Params = MserParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>("image", "grey or colour image (linear light)")
             .output::<Regions>("regions", "the regions, pixels as sorted row-major indices")
             .output::<Image>("preview", "regions in random colours over the grey image");
     }
-    fn run(params: &MserNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &MserParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let img = io.input::<Image>("image")?;
         let gray = opencv_gray(img)?;
-        let p = MserParams {
-            delta: params.delta,
-            min_area: params.min_area,
-            max_area: params.max_area,
-            max_variation: params.max_variation,
-            min_diversity: params.min_diversity,
-            polarity: match params.polarity {
-                MserPolarity::Both => Polarity::Both,
-                MserPolarity::Dark => Polarity::Dark,
-                MserPolarity::Bright => Polarity::Bright,
-            },
-        };
-        let found = mser(&gray, img.width(), img.height(), &p)
+        let found = mser(&gray, img.width(), img.height(), params)
             .map_err(|e| NodeError::msg(e.to_string()))?;
         let regions =
             Regions::from_regions(img.width() as u32, img.height() as u32, NO_LAYER, found);
