@@ -95,7 +95,7 @@ fn setup(a: &SynthArgs) -> Result<(PaintParams, Option<StrokeLibrary>, Scenes), 
         Some(f) => {
             let text = std::fs::read_to_string(f)
                 .map_err(|e| format!("cannot read {}: {e}", f.display()))?;
-            ron::from_str::<PaintParams>(&text).map_err(|e| format!("{}: {e}", f.display()))?
+            relievo_ron::from_str_located::<PaintParams>(&text, &f.display().to_string())?
         }
         None if a.realistic => PaintParams::realistic(),
         None => PaintParams::default(),

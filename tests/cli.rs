@@ -483,3 +483,28 @@ fn train_edges_trains_checkpoints_resumes_and_refuses_too_small_samples() {
         stderr(&o)
     );
 }
+
+#[test]
+fn synth_params_files_are_read_like_graph_files() {
+    // `relievo synth --params` reads RON with relievo-ron, so its errors name file, line and
+    // column like a graph file's.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.ron"), "(\n  max_strokes: \"many\",\n)").unwrap();
+    let o = relievo(
+        &[
+            "synth", "--count", "1", "--size", "32", "--params", "bad.ron", "--out", "d", "-q",
+        ],
+        dir.path(),
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("bad.ron:2:16: "), "{}", stderr(&o));
+    std::fs::write(dir.path().join("ok.ron"), "(max_strokes: 20, relief: 0.0)").unwrap();
+    let o = relievo(
+        &[
+            "synth", "--count", "1", "--size", "32", "--params", "ok.ron", "--out", "d", "-q",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join("d/00000/painting.png").is_file());
+}

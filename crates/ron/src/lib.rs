@@ -171,9 +171,53 @@ pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// Parses `text` and deserialises `T` from it, as graph files are read: a syntax error, an
+/// unknown field or a value of the wrong type is reported as `origin:line:column: message` at
+/// the offending value (`origin: message` where no value is to blame).
+///
+/// # Errors
+/// The located message.
+pub fn from_str_located<T: serde::de::DeserializeOwned>(
+    text: &str,
+    origin: &str,
+) -> Result<T, String> {
+    let at = |offset: usize| {
+        let (l, c) = line_col(text, offset);
+        format!("{origin}:{l}:{c}")
+    };
+    let node = parse(text).map_err(|e| format!("{}: {}", at(e.span.start), e.message))?;
+    from_node(&node).map_err(|e| {
+        let place = e.span.map_or_else(|| origin.to_owned(), |s| at(s.start));
+        format!("{place}: {}", e.message)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(serde::Deserialize, Debug, PartialEq)]
+    #[serde(deny_unknown_fields)]
+    struct Opts {
+        size: u32,
+        range: Option<[f32; 2]>,
+    }
+
+    #[test]
+    fn from_str_located_names_file_line_and_column() {
+        let ok: Opts = from_str_located("(size: 3, range: Some((0.5, 1.0)))", "p.ron").unwrap();
+        assert_eq!(
+            ok,
+            Opts {
+                size: 3,
+                range: Some([0.5, 1.0])
+            }
+        );
+        let e = from_str_located::<Opts>("(\n  size: \"x\",\n)", "p.ron").unwrap_err();
+        assert!(e.starts_with("p.ron:2:9: "), "{e}");
+        let e = from_str_located::<Opts>("(size: 1", "p.ron").unwrap_err();
+        assert!(e.starts_with("p.ron:1:"), "{e}");
+    }
 
     #[test]
     fn line_col_counts_chars() {

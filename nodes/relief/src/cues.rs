@@ -143,16 +143,10 @@ impl Cues {
     /// [`ReliefError::Cues`] with `origin:line:column` for a syntax error, an unknown field or
     /// a value of the wrong type, and `origin:line` for a non-finite number.
     pub fn parse(text: &str, origin: &str) -> Result<Self, ReliefError> {
-        let at = |offset: usize| {
-            let (l, c) = relievo_ron::line_col(text, offset);
-            format!("{origin}:{l}:{c}")
-        };
-        let node = relievo_ron::parse(text)
-            .map_err(|e| ReliefError::Cues(format!("{}: {}", at(e.span.start), e.message)))?;
-        let file: CuesFile = relievo_ron::from_node(&node).map_err(|e| {
-            let place = e.span.map_or_else(|| origin.to_owned(), |s| at(s.start));
-            ReliefError::Cues(format!("{place}: {}", e.message))
-        })?;
+        let file: CuesFile =
+            relievo_ron::from_str_located(text, origin).map_err(ReliefError::Cues)?;
+        // Parsed once more for the line of each cue (it parsed above, so this cannot fail).
+        let node = relievo_ron::parse(text).map_err(|e| ReliefError::Cues(e.message))?;
         let lines = |field: &str| -> Vec<usize> {
             let fields = node.as_fields().unwrap_or_default();
             match fields
