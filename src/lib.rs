@@ -27,13 +27,14 @@ use relievo_node::Registry;
 pub fn registry() -> Registry {
     let mut r = Registry::new();
     relievo_nodes_image::register(&mut r);
+    relievo_nodes_strokeset::register(&mut r);
     relievo_nodes_strokes::register(&mut r);
     relievo_nodes_metrics::register(&mut r);
     relievo_nodes_palette::register(&mut r);
     relievo_nodes_flow::register(&mut r);
     relievo_nodes_layers::register(&mut r);
-    relievo_nodes_relief::nodes::register(&mut r);
-    relievo_nodes_mesh::nodes::register(&mut r);
+    relievo_nodes_relief::register(&mut r);
+    relievo_nodes_mesh::register(&mut r);
     relievo_nodes_synth::register(&mut r);
     relievo_nodes_segment::register(&mut r);
     relievo_nodes_edgenet::register(&mut r);
