@@ -1,28 +1,9 @@
 //! The command-line program end to end: run, check, nodes, cache, run records.
 
 mod common;
+use common::cli::{BIN, relievo, stderr, stdout};
 use common::repo;
-use std::path::Path;
 use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_relievo");
-
-fn relievo(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .env_remove("RELIEVO_CACHE")
-        .env_remove("RELIEVO_FAULT_SLOW_WRITE_MS")
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 fn project() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();

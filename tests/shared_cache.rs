@@ -4,11 +4,8 @@
 //! they are missing or changed.
 
 mod common;
+use common::cli::{relievo, stderr};
 use common::{Harness, repo};
-use std::path::Path;
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_relievo");
 
 const GRAPH: &str = r#"Graph(nodes: {
     "painting": (kind: "image.load", params: (path: "../tiny.png")),
@@ -17,20 +14,6 @@ const GRAPH: &str = r#"Graph(nodes: {
     "save": (kind: "image.save", params: (path: "out/small.png"), inputs: {"image": "small.image"}),
     "save_gray": (kind: "image.save", params: (path: "out/gray.png", bit_depth: 16), inputs: {"image": "gray.image"}),
 })"#;
-
-fn relievo(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .env_remove("RELIEVO_CACHE")
-        .env_remove("RELIEVO_FAULT_SLOW_WRITE_MS")
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// A project with the graph in each of `folders` (all reading the same `tiny.png`).
 fn project(folders: &[&str]) -> tempfile::TempDir {

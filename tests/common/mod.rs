@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 pub mod bench;
 pub mod browser;
+pub mod cli;
 
 /// Parameters of `test.source`.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
