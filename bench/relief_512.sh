@@ -9,7 +9,7 @@ cargo build --release --quiet
 cache=$(mktemp -d)
 o='../out/bench_relief'
 ./target/release/relievo run graphs/relief.ron --cache "$cache" --no-record \
-    --set 'small.max_side=512' --set 'synth.max_strokes=300' \
+    --set 'small.max_side=512' --set 'synth.paint=(max_strokes: 300, augment: (enabled: false))' \
     --set "save_preview.path=\"$o/preview.png\"" --set "obj.path=\"$o/relief.obj\"" \
     --set "glb.path=\"$o/relief.glb\"" --set "stl.path=\"$o/relief.stl\"" \
     --set "heightmap.path=\"$o/height.png\"" --set "save_painting.path=\"$o/painting.png\"" 2>&1 |

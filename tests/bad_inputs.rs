@@ -767,7 +767,9 @@ fn graph_cases(d: &Path) -> Vec<Case> {
     );
     both(
         "synth_stroke_size",
-        s("Graph(nodes: {\"s\": (kind: \"synth.paint\", params: (stroke_size: [0.0, 10.0]))})"),
+        s(
+            "Graph(nodes: {\"s\": (kind: \"synth.paint\", params: (paint: (stroke_size: [0.0, 10.0])))})",
+        ),
         Refused,
         &["node `s`", "stroke_size"],
     );

@@ -117,10 +117,7 @@ fn run_case(c: &Case) {
         flow: None,
         lines: None,
     };
-    let mut params = SolveParams {
-        weights: Weights::EQ_4_3,
-        ..SolveParams::default()
-    };
+    let mut params = SolveParams::with_weights(Weights::EQ_4_3);
     // Overrides for tuning runs: RELIEVO_BENCH_MAX_EVALS, RELIEVO_BENCH_MEMORY.
     if let Some(v) = std::env::var("RELIEVO_BENCH_MAX_EVALS")
         .ok()

@@ -87,9 +87,8 @@ fn main() {
             let out = solve(
                 &input,
                 &SolveParams {
-                    weights,
                     edge_form,
-                    ..SolveParams::default()
+                    ..SolveParams::with_weights(weights)
                 },
             )
             .unwrap();

@@ -41,6 +41,7 @@ use crate::coherent::line_components;
 use crate::solve::{LayersError, SolveInput, SolveOutput, SolveParams, solve};
 use crate::stack::LayerStack;
 use rayon::prelude::*;
+use relievo_node::MAX_PIXELS;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -54,33 +55,45 @@ pub enum Insert {
     Top,
 }
 
-/// Parameters of [`grow_palette`] (Algorithm 1).
+/// Parameters of [`grow_palette`] (Algorithm 1) and of `layers.grow_palette`; the field docs
+/// are the node's user docs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct GrowParams {
+    /// The solves, as `layers.solve`'s parameters (defaults: Eq. 4.9). `order` applies to the
+    /// given palette before the first solve; `preview` must stay `false`. Read by the node:
+    /// [`grow_palette`] takes its solve parameters as an argument of their own.
+    pub solve: SolveParams,
     /// Binarisation threshold τ (Algorithm 1, line 1): a layer is foreground where its opacity
     /// exceeds this. In `(0, 1)`.
+    #[schemars(extend("exclusiveMinimum" = 0, "exclusiveMaximum" = 1))]
     pub threshold: f64,
-    /// An isolated region needs at least this many pixels to become a colour (smaller ones
-    /// are not "potential strokes").
+    /// Isolated regions smaller than this many pixels are not potential strokes.
     pub min_area: usize,
     /// At most this many colours are added.
+    #[schemars(range(max = 64))]
     pub max_new: usize,
     /// A shared region is merged into a layer when that layer's foreground around it reaches
-    /// outside it by more than this fraction of its area (see the module documentation). ≥ 0.
+    /// outside it by more than this fraction of its area (0: by any pixel; see the module
+    /// documentation).
+    #[schemars(range(min = 0))]
     pub merge_fraction: f64,
-    /// A region's mean colour within this sRGB `[0, 1]` distance of a palette colour is passed
-    /// over. ≥ 0.
+    /// A region whose mean colour is within this sRGB `[0, 1]` distance of a palette colour is
+    /// passed over.
+    #[schemars(range(min = 0))]
     pub min_color_distance: f64,
-    /// Where the new colour goes in the layer order.
+    /// Where a new colour goes: `Search` (the position whose preview solve reconstructs best)
+    /// or `Top`.
     pub insert: Insert,
     /// Longer side of the preview solves that score the insertion positions ([`Insert::Search`]).
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub preview_side: usize,
 }
 
 impl Default for GrowParams {
     fn default() -> Self {
         GrowParams {
+            solve: SolveParams::default(),
             threshold: 0.25,
             min_area: 16,
             max_new: 3,

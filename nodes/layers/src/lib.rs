@@ -38,5 +38,5 @@ pub use inpaint::{InpaintError, InpaintParams, InpaintReport, inpaint};
 pub use nodes::register;
 pub use nodes_grow::register_growth;
 pub use order::search_order;
-pub use solve::{Init, LayersError, SolveInput, SolveOutput, SolveParams, solve};
+pub use solve::{Init, LayersError, OrderChoice, SolveInput, SolveOutput, SolveParams, solve};
 pub use stack::LayerStack;

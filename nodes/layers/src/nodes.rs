@@ -2,11 +2,11 @@
 //! [`crate::coherent_rmse`], plus saving a stack as PNGs.
 
 use crate::coherent::{CoherentRmse, coherent_rmse};
-use crate::energy::{EdgeForm, EdgeNorm, Weights};
 use crate::order::search_order;
-use crate::solve::{Init, SolveInput, SolveParams, solve};
+pub use crate::solve::OrderChoice;
+use crate::solve::{SolveInput, SolveParams, solve};
 use crate::stack::LayerStack;
-use relievo_node::{Io, MAX_PIXELS, Node, NodeError, Ports, Registry};
+use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_flow::FlowField;
 use relievo_nodes_image::io::{EncodeOptions, encode_png};
 use relievo_nodes_image::srgb::{eotf, oetf};
@@ -21,150 +21,6 @@ use std::fmt::Write as _;
 pub fn register(r: &mut Registry) {
     r.add::<Solve>().add::<Save>().add::<CoherentRmseNode>();
     crate::nodes_grow::register_growth(r);
-}
-
-/// Parameters of `layers.solve`. The defaults are thesis Eq. 4.9; Eq. 4.3 is
-/// `w_spatial: 10, w_flow: 0, w_edge: 0`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct SolveNodeParams {
-    /// ω_polynomial: reconstruction of the painting by the composite (Eq. 4.3 and 4.9: 375).
-    #[schemars(range(min = 0))]
-    pub w_polynomial: f64,
-    /// ω_opaque: sparsity. E_opaque = −1/(mN) Σ (1 − α)², with Tan et al.'s minus sign: it
-    /// rewards transparent layers, so each pixel's paint sits on few layers (1).
-    #[schemars(range(min = 0))]
-    pub w_opaque: f64,
-    /// ω_spatial: isotropic smoothness of opacity ‖∇α‖² (Eq. 4.3: 10; Eq. 4.9: 0).
-    #[schemars(range(min = 0))]
-    pub w_spatial: f64,
-    /// ω_flow: smoothness along the edge tangent flow, Eq. 4.6 (Eq. 4.9: 10); needs `flow`.
-    #[schemars(range(min = 0))]
-    pub w_flow: f64,
-    /// ω_edge: Laplacian of opacity along the coherent lines, Eq. 4.8 (Eq. 4.9: 1); needs `lines`.
-    #[schemars(range(min = 0))]
-    pub w_edge: f64,
-    /// Form of the coherent-line term: `SquaredLaplacian` (‖Lα‖², Eq. 4.8 as printed) or
-    /// `Dirichlet` (αᵀLα).
-    pub edge_form: EdgeForm,
-    /// Normalisation of the coherent-line term: `LinePixels` (a mean over line pixels, like
-    /// the other terms' means over pixels) or `Sum` (Eq. 4.8 as printed; far stronger).
-    pub edge_norm: EdgeNorm,
-    /// The image pyramid is halved until its longer side is at most this (the coarsest level).
-    #[schemars(range(min = 1, max = MAX_PIXELS))]
-    pub coarsest_side: usize,
-    /// Energy evaluations allowed per pyramid level (the coarsest level gets four times as many).
-    #[schemars(range(min = 1, max = 1_000_000))]
-    pub max_evals: usize,
-    /// Quasi-Newton memory (correction pairs).
-    #[schemars(range(min = 1, max = 100))]
-    pub memory: usize,
-    /// A level stops when an iteration lowers the energy by less than this fraction.
-    #[schemars(range(min = 0))]
-    pub ftol: f64,
-    /// A level stops when the projected gradient is below this.
-    #[schemars(range(min = 0))]
-    pub pgtol: f64,
-    /// Scale each unknown by its inverse curvature (needed for the stiff coherent-line term).
-    pub scaling: bool,
-    /// Stop at a low resolution for a quick look, e.g. to choose the palette size (thesis 6.3).
-    pub preview: bool,
-    /// Longer side of the preview resolution.
-    #[schemars(range(min = 1, max = MAX_PIXELS))]
-    pub preview_side: usize,
-    /// Opacity of every layer at the start of the coarsest level.
-    #[schemars(range(min = 0, max = 1))]
-    pub initial_alpha: f64,
-    /// Where the opacities start: `Uniform` (Tan et al.'s multi-resolution scheme from
-    /// `initial_alpha`; the thesis) or `Nearest` (default: as `Uniform`, and at full resolution
-    /// every pixel within `init_within` of a palette colour starts opaque in its layer, so that
-    /// palette colours inside the hull are not left as blends; see `layers::Init`).
-    pub init: Init,
-    /// `Nearest`: how near (sRGB `[0, 1]` distance) a pixel must be to a palette colour to
-    /// start opaque in its layer.
-    #[schemars(range(min = 0))]
-    pub init_within: f64,
-    /// Layer order: `Given` (default) composites in the palette's order (`palette.hull`'s
-    /// `order`); `Search` tries swaps of two layers above the background (which stays) scored
-    /// by preview solves and keeps the order that reconstructs the painting best at preview
-    /// resolution (see `search_order`). `Search` pays for few colours and not for many
-    /// (`cargo run --release -p relievo-nodes-layers --example order_search`, Eq. 4.9 at 256 px,
-    /// full-resolution RMSE given → searched): with `Fixed(5)` it gains 1–3 % on Sunflowers,
-    /// Starry Night and Sakai's flowers for under a second; with the `Auto` palettes of 12
-    /// colours it takes 16–27 s on one core and ends worse on two of the three (Starry Night
-    /// 2.07 → 3.91), its preview scores not carrying over to the full solve.
-    pub order: OrderChoice,
-    /// Longer side of the preview solves that score the orders in `Search`.
-    #[schemars(range(min = 1, max = MAX_PIXELS))]
-    pub order_side: usize,
-}
-
-/// How `layers.solve` orders the layers.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-pub enum OrderChoice {
-    /// The palette's order.
-    #[default]
-    Given,
-    /// Local search over swaps, scored at preview resolution.
-    Search,
-}
-
-impl Default for SolveNodeParams {
-    fn default() -> Self {
-        let s = SolveParams::default();
-        let w = Weights::EQ_4_9;
-        SolveNodeParams {
-            w_polynomial: w.polynomial,
-            w_opaque: w.opaque,
-            w_spatial: w.spatial,
-            w_flow: w.flow,
-            w_edge: w.edge,
-            edge_form: s.edge_form,
-            edge_norm: s.edge_norm,
-            coarsest_side: s.coarsest_side,
-            max_evals: s.max_evals,
-            memory: s.memory,
-            ftol: s.ftol,
-            pgtol: s.pgtol,
-            scaling: s.scaling,
-            preview: s.preview,
-            preview_side: s.preview_side,
-            initial_alpha: s.initial_alpha,
-            init: s.init,
-            init_within: s.init_within,
-            order: OrderChoice::Given,
-            order_side: 48,
-        }
-    }
-}
-
-impl SolveNodeParams {
-    /// The library's parameters.
-    #[must_use]
-    pub fn to_solve_params(&self) -> SolveParams {
-        SolveParams {
-            weights: Weights {
-                polynomial: self.w_polynomial,
-                opaque: self.w_opaque,
-                spatial: self.w_spatial,
-                flow: self.w_flow,
-                edge: self.w_edge,
-            },
-            edge_form: self.edge_form,
-            edge_norm: self.edge_norm,
-            coarsest_side: self.coarsest_side,
-            max_evals: self.max_evals,
-            memory: self.memory,
-            ftol: self.ftol,
-            pgtol: self.pgtol,
-            scaling: self.scaling,
-            preview: self.preview,
-            preview_side: self.preview_side,
-            initial_alpha: self.initial_alpha,
-            init: self.init,
-            init_within: self.init_within,
-        }
-    }
 }
 
 /// The painting as sRGB-encoded RGB triples (the space Tan et al. and the palette work in).
@@ -203,7 +59,7 @@ impl<'a> SolveInputs<'a> {
     /// the node's parameters (`""` or `"solve."`), for the error messages.
     pub(crate) fn gather(
         io: &'a Io<'_>,
-        params: &SolveNodeParams,
+        params: &SolveParams,
         prefix: &str,
     ) -> Result<Self, NodeError> {
         let img = io.input::<Image>("image")?;
@@ -268,11 +124,11 @@ impl<'a> SolveInputs<'a> {
 /// The layer order `params.order` asks for: the palette's, or the searched one.
 pub(crate) fn ordered(
     given: &SolveInput<'_>,
-    params: &SolveNodeParams,
+    params: &SolveParams,
 ) -> Result<Vec<usize>, NodeError> {
     match params.order {
         OrderChoice::Given => Ok((0..given.palette.len()).collect()),
-        OrderChoice::Search => search_order(given, &params.to_solve_params(), params.order_side, 4)
+        OrderChoice::Search => search_order(given, params, params.order_side, 4)
             .map_err(|e| NodeError::msg(e.to_string())),
     }
 }
@@ -291,7 +147,7 @@ impl Node for Solve {
         minus sign (it rewards transparent layers: sparse opacities). Colours are compared \
         sRGB-encoded, as the palette is built. The layers composite in the palette's order \
         unless `order: Search`. `preview` stops at a low resolution.";
-    type Params = SolveNodeParams;
+    type Params = SolveParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>("image", "the painting (linear light; grey or colour)")
             .input::<Palette>("palette", "layer colours, background first (palette.hull)")
@@ -311,18 +167,17 @@ impl Node for Solve {
                 "RMSE (0–255), palette and per-level solver figures as JSON",
             );
     }
-    fn run(params: &SolveNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &SolveParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let palette = io.input::<Palette>("palette")?;
         let inputs = SolveInputs::gather(io, params, "")?;
         let given = inputs.input(palette.colors());
-        let solve_params = params.to_solve_params();
         let order = ordered(&given, params)?;
         let colors: Vec<[f32; 3]> = order.iter().map(|&i| palette.colors()[i]).collect();
         let input = SolveInput {
             palette: &colors,
             ..given
         };
-        let out = solve(&input, &solve_params).map_err(|e| NodeError::msg(e.to_string()))?;
+        let out = solve(&input, params).map_err(|e| NodeError::msg(e.to_string()))?;
         let report = serde_json::json!({
             "width": out.width,
             "height": out.height,

@@ -1,84 +1,19 @@
 //! Graph nodes for palette growth (thesis §4.1.4, Algorithm 1; [`crate::grow_palette`]) and
 //! brush-stroke completion (thesis §4.1.5; [`crate::inpaint`]).
 
-use crate::grow::{GrowParams, Insert, grow_palette};
+use crate::grow::{GrowParams, grow_palette};
 use crate::inpaint::{InpaintParams, inpaint};
-use crate::nodes::{SolveInputs, SolveNodeParams, ordered};
+use crate::nodes::{SolveInputs, ordered};
 use crate::solve::SolveInput;
 use crate::stack::LayerStack;
-use relievo_node::{Io, MAX_PIXELS, Node, NodeError, Ports, Registry};
+use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_flow::FlowField;
 use relievo_nodes_palette::{ColorSet, Hull, Palette};
 use relievo_types::Image;
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 
 /// Registers `layers.grow_palette` and `layers.inpaint`.
 pub fn register_growth(r: &mut Registry) {
     r.add::<GrowPalette>().add::<Inpaint>();
-}
-
-/// Parameters of `layers.grow_palette`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct GrowNodeParams {
-    /// The solves, as `layers.solve`'s parameters (defaults: Eq. 4.9). `order` applies to the
-    /// given palette before the first solve; `preview` must stay `false`.
-    pub solve: SolveNodeParams,
-    /// Binarisation threshold τ (Algorithm 1, line 1): a layer is foreground where its opacity
-    /// exceeds this.
-    #[schemars(extend("exclusiveMinimum" = 0, "exclusiveMaximum" = 1))]
-    pub threshold: f64,
-    /// Isolated regions smaller than this many pixels are not potential strokes.
-    pub min_area: usize,
-    /// At most this many colours are added.
-    #[schemars(range(max = 64))]
-    pub max_new: usize,
-    /// A shared region is merged into a layer when that layer's foreground around it reaches
-    /// outside it by more than this fraction of its area (0: by any pixel).
-    #[schemars(range(min = 0))]
-    pub merge_fraction: f64,
-    /// A region whose mean colour is within this sRGB distance of a palette colour is passed over.
-    #[schemars(range(min = 0))]
-    pub min_color_distance: f64,
-    /// Where a new colour goes: `Search` (the position whose preview solve reconstructs best)
-    /// or `Top`.
-    pub insert: Insert,
-    /// Longer side of the preview solves that score the insertion positions.
-    #[schemars(range(min = 1, max = MAX_PIXELS))]
-    pub preview_side: usize,
-}
-
-impl Default for GrowNodeParams {
-    fn default() -> Self {
-        let g = GrowParams::default();
-        GrowNodeParams {
-            solve: SolveNodeParams::default(),
-            threshold: g.threshold,
-            min_area: g.min_area,
-            max_new: g.max_new,
-            merge_fraction: g.merge_fraction,
-            min_color_distance: g.min_color_distance,
-            insert: g.insert,
-            preview_side: g.preview_side,
-        }
-    }
-}
-
-impl GrowNodeParams {
-    /// The library's growth parameters.
-    #[must_use]
-    pub fn to_grow_params(&self) -> GrowParams {
-        GrowParams {
-            threshold: self.threshold,
-            min_area: self.min_area,
-            max_new: self.max_new,
-            merge_fraction: self.merge_fraction,
-            min_color_distance: self.min_color_distance,
-            insert: self.insert,
-            preview_side: self.preview_side,
-        }
-    }
 }
 
 /// `layers.grow_palette`.
@@ -94,7 +29,7 @@ impl Node for GrowPalette {
         left or `max_new` colours were added. The new colour's place in the layer order is \
         chosen by preview solves (`insert`). Outputs the final layers, the grown palette and a \
         JSON report of every iteration (colour, region area, RMSE before and after).";
-    type Params = GrowNodeParams;
+    type Params = GrowParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>("image", "the painting (linear light; grey or colour)")
             .input::<Palette>(
@@ -113,21 +48,19 @@ impl Node for GrowPalette {
                 "JSON: every iteration's colour, region, position and RMSE before/after",
             );
     }
-    fn run(params: &GrowNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &GrowParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let img = io.input::<Image>("image")?;
         let palette = io.input::<Palette>("palette")?;
         let sp = &params.solve;
         let inputs = SolveInputs::gather(io, sp, "solve.")?;
         let given = inputs.input(palette.colors());
-        let solve_params = sp.to_solve_params();
         let order = ordered(&given, sp)?;
         let colors: Vec<[f32; 3]> = order.iter().map(|&i| palette.colors()[i]).collect();
         let input = SolveInput {
             palette: &colors,
             ..given
         };
-        let out = grow_palette(&input, &solve_params, &params.to_grow_params())
-            .map_err(|e| NodeError::msg(e.to_string()))?;
+        let out = grow_palette(&input, sp, params).map_err(|e| NodeError::msg(e.to_string()))?;
         let grown = out.stack.palette.clone();
         // The containment figures of the grown palette, as palette.hull reports them.
         let pts: Vec<[f64; 3]> = grown.iter().map(|c| c.map(f64::from)).collect();
@@ -264,8 +197,8 @@ mod tests {
         (img, pal)
     }
 
-    fn eq_4_3() -> GrowNodeParams {
-        let mut p = GrowNodeParams::default();
+    fn eq_4_3() -> GrowParams {
+        let mut p = GrowParams::default();
         p.solve.w_spatial = 10.0;
         p.solve.w_flow = 0.0;
         p.solve.w_edge = 0.0;
@@ -306,8 +239,8 @@ mod tests {
         // Eq. 4.9 defaults without flow and lines.
         let env = MemoryEnv::default();
         let mut io = Io::new("g", &inputs, &kind.outputs, &env);
-        assert!(GrowPalette::run(&GrowNodeParams::default(), &mut io).is_err());
-        let bad = GrowNodeParams {
+        assert!(GrowPalette::run(&GrowParams::default(), &mut io).is_err());
+        let bad = GrowParams {
             threshold: 2.0,
             ..eq_4_3()
         };

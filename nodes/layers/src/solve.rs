@@ -3,6 +3,7 @@
 use crate::composite::composite_pixel;
 use crate::energy::{EdgeForm, EdgeNorm, Energy, Weights};
 use crate::lbfgs;
+use relievo_node::MAX_PIXELS;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -23,41 +24,125 @@ pub struct SolveInput<'a> {
     pub lines: Option<&'a [bool]>,
 }
 
-/// How to solve.
+/// How to solve: the parameters of `layers.solve` (and, as `solve`, of `layers.grow_palette`).
+/// The defaults are thesis Eq. 4.9; Eq. 4.3 is `w_spatial: 10, w_flow: 0, w_edge: 0`
+/// ([`SolveParams::with_weights`] with [`Weights::EQ_4_3`]). The field docs are the node's user
+/// docs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolveParams {
-    /// Term weights (defaults: Eq. 4.9).
-    pub weights: Weights,
-    /// Form of the coherent-line term.
+    /// ω_polynomial: reconstruction of the painting by the composite (Eq. 4.3 and 4.9: 375).
+    #[schemars(range(min = 0))]
+    pub w_polynomial: f64,
+    /// ω_opaque: sparsity. E_opaque = −1/(mN) Σ (1 − α)², with Tan et al.'s minus sign: it
+    /// rewards transparent layers, so each pixel's paint sits on few layers (1).
+    #[schemars(range(min = 0))]
+    pub w_opaque: f64,
+    /// ω_spatial: isotropic smoothness of opacity ‖∇α‖² (Eq. 4.3: 10; Eq. 4.9: 0).
+    #[schemars(range(min = 0))]
+    pub w_spatial: f64,
+    /// ω_flow: smoothness along the edge tangent flow, Eq. 4.6 (Eq. 4.9: 10); needs `flow`.
+    #[schemars(range(min = 0))]
+    pub w_flow: f64,
+    /// ω_edge: Laplacian of opacity along the coherent lines, Eq. 4.8 (Eq. 4.9: 1); needs `lines`.
+    #[schemars(range(min = 0))]
+    pub w_edge: f64,
+    /// Form of the coherent-line term: `SquaredLaplacian` (‖Lα‖², Eq. 4.8 as printed) or
+    /// `Dirichlet` (αᵀLα).
     pub edge_form: EdgeForm,
-    /// Normalisation of the coherent-line term.
+    /// Normalisation of the coherent-line term: `LinePixels` (a mean over line pixels, like
+    /// the other terms' means over pixels) or `Sum` (Eq. 4.8 as printed; far stronger).
     pub edge_norm: EdgeNorm,
-    /// The pyramid is halved until the longer side is at most this (the coarsest level).
+    /// The image pyramid is halved until its longer side is at most this (the coarsest level).
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub coarsest_side: usize,
-    /// Function evaluations allowed per pyramid level (the coarsest gets four times as many).
+    /// Energy evaluations allowed per pyramid level (the coarsest level gets four times as many).
+    #[schemars(range(min = 1, max = 1_000_000))]
     pub max_evals: usize,
-    /// Quasi-Newton memory (number of correction pairs).
+    /// Quasi-Newton memory (correction pairs).
+    #[schemars(range(min = 1, max = 100))]
     pub memory: usize,
-    /// Stop a level when an iteration lowers the energy by less than this fraction.
+    /// A level stops when an iteration lowers the energy by less than this fraction.
+    #[schemars(range(min = 0))]
     pub ftol: f64,
-    /// Stop a level when the projected gradient (of the pixel-summed energy) is below this.
+    /// A level stops when the projected gradient (of the pixel-summed energy) is below this.
+    #[schemars(range(min = 0))]
     pub pgtol: f64,
-    /// Scale every unknown by its inverse curvature (the Hessian's diagonal at the start of each
+    /// Scale each unknown by its inverse curvature (the Hessian's diagonal at the start of each
     /// level): needed when the coherent-line term of Eq. 4.8 makes line pixels orders of
     /// magnitude stiffer than the rest.
     pub scaling: bool,
-    /// Stop at a low resolution for a quick look (thesis 6.3: choosing n interactively).
+    /// Stop at a low resolution for a quick look, e.g. to choose the palette size (thesis 6.3).
     pub preview: bool,
-    /// The longer side of the preview resolution.
+    /// Longer side of the preview resolution.
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub preview_side: usize,
-    /// Opacity everywhere at the start of the coarsest level ([`Init::Uniform`]).
+    /// Opacity of every layer at the start of the coarsest level.
+    #[schemars(range(min = 0, max = 1))]
     pub initial_alpha: f64,
-    /// Where the opacities start.
+    /// Where the opacities start: `Uniform` (Tan et al.'s multi-resolution scheme from
+    /// `initial_alpha`; the thesis) or `Nearest` (default: as `Uniform`, and at full resolution
+    /// every pixel within `init_within` of a palette colour starts opaque in its layer, so that
+    /// palette colours inside the hull are not left as blends; see [`Init`]).
     pub init: Init,
-    /// [`Init::Nearest`]: the largest sRGB `[0, 1]` distance of a pixel from a palette colour
-    /// for it to start opaque in that colour's layer.
+    /// `Nearest`: how near (sRGB `[0, 1]` distance) a pixel must be to a palette colour to
+    /// start opaque in its layer.
+    #[schemars(range(min = 0))]
     pub init_within: f64,
+    /// Layer order: `Given` (default) composites in the palette's order (`palette.hull`'s
+    /// `order`); `Search` tries swaps of two layers above the background (which stays) scored
+    /// by preview solves and keeps the order that reconstructs the painting best at preview
+    /// resolution (see `search_order`). `Search` pays for few colours and not for many
+    /// (`cargo run --release -p relievo-nodes-layers --example order_search`, Eq. 4.9 at 256 px,
+    /// full-resolution RMSE given → searched): with `Fixed(5)` it gains 1–3 % on Sunflowers,
+    /// Starry Night and Sakai's flowers for under a second; with the `Auto` palettes of 12
+    /// colours it takes 16–27 s on one core and ends worse on two of the three (Starry Night
+    /// 2.07 → 3.91), its preview scores not carrying over to the full solve. Read by the nodes
+    /// (`layers.solve`, `layers.grow_palette`), not by [`solve`], which takes the palette in
+    /// the order given.
+    pub order: OrderChoice,
+    /// Longer side of the preview solves that score the orders in `Search` (read by the nodes).
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
+    pub order_side: usize,
+}
+
+/// How `layers.solve` orders the layers.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+pub enum OrderChoice {
+    /// The palette's order.
+    #[default]
+    Given,
+    /// Local search over swaps, scored at preview resolution.
+    Search,
+}
+
+impl SolveParams {
+    /// The term weights.
+    #[must_use]
+    pub fn weights(&self) -> Weights {
+        Weights {
+            polynomial: self.w_polynomial,
+            opaque: self.w_opaque,
+            spatial: self.w_spatial,
+            flow: self.w_flow,
+            edge: self.w_edge,
+        }
+    }
+
+    /// The defaults with the term weights `w` (e.g. [`Weights::EQ_4_3`]).
+    #[must_use]
+    pub fn with_weights(w: Weights) -> Self {
+        SolveParams {
+            w_polynomial: w.polynomial,
+            w_opaque: w.opaque,
+            w_spatial: w.spatial,
+            w_flow: w.flow,
+            w_edge: w.edge,
+            ..SolveParams::default()
+        }
+    }
 }
 
 /// Where [`solve`] starts the opacities.
@@ -81,8 +166,13 @@ pub enum Init {
 
 impl Default for SolveParams {
     fn default() -> Self {
+        let w = Weights::default();
         SolveParams {
-            weights: Weights::default(),
+            w_polynomial: w.polynomial,
+            w_opaque: w.opaque,
+            w_spatial: w.spatial,
+            w_flow: w.flow,
+            w_edge: w.edge,
             edge_form: EdgeForm::default(),
             edge_norm: EdgeNorm::default(),
             coarsest_side: 32,
@@ -96,6 +186,8 @@ impl Default for SolveParams {
             initial_alpha: 0.5,
             init: Init::default(),
             init_within: 0.016,
+            order: OrderChoice::Given,
+            order_side: 48,
         }
     }
 }
@@ -370,7 +462,7 @@ pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput
         };
         let e = Energy::new(
             &level_input,
-            params.weights,
+            params.weights(),
             params.edge_form,
             params.edge_norm,
         );
@@ -473,9 +565,8 @@ mod tests {
             lines: None,
         };
         let params = SolveParams {
-            weights: Weights::EQ_4_3,
             max_evals: 400,
-            ..SolveParams::default()
+            ..SolveParams::with_weights(Weights::EQ_4_3)
         };
         let out = solve(&input, &params).unwrap();
         assert!(out.alphas.iter().all(|a| (0.0..=1.0).contains(a)));

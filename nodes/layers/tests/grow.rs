@@ -34,9 +34,8 @@ fn painting(colors: &[[f32; 3]]) -> (usize, usize, Vec<[f32; 3]>) {
 
 fn params() -> SolveParams {
     SolveParams {
-        weights: relievo_nodes_layers::Weights::EQ_4_3,
         max_evals: 200,
-        ..SolveParams::default()
+        ..SolveParams::with_weights(relievo_nodes_layers::Weights::EQ_4_3)
     }
 }
 

@@ -78,10 +78,7 @@ fn references() -> Vec<Reference> {
 }
 
 fn eq_4_3() -> SolveParams {
-    SolveParams {
-        weights: Weights::EQ_4_3,
-        ..SolveParams::default()
-    }
+    SolveParams::with_weights(Weights::EQ_4_3)
 }
 
 #[test]

@@ -5,6 +5,8 @@ use crate::crossing::{CrossingParams, split_crossings};
 use crate::extent::{ExtentParams, LayerStroke, grow_to_extent, with_lines};
 use crate::regions::{NO_LAYER, Regions};
 use relievo_types::{Image, Stroke, StrokeSet};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 /// Why regions could not become strokes.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -14,24 +16,104 @@ pub enum CollectError {
     Shape(String),
 }
 
-/// Parameters of [`collect`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How `strokes.collect` turns regions into strokes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum CollectMode {
+    /// Each region is a seed grown over its layer's extent (`α > level`) by a watershed; parts
+    /// of the extent no seed reaches are strokes too; each stroke takes its soft rim. A
+    /// stroke's pixel set reaches its boundary ([`collect_grown`]).
+    #[default]
+    Grow,
+    /// The thesis's: each region as found is a stroke, nested regions of a layer resolved by
+    /// `max_overlap` (most stable first), `min_area` pixels at least ([`collect`]).
+    AsFound,
+}
+
+/// Parameters of `strokes.collect`: [`collect`] reads the `AsFound` fields (`max_overlap`,
+/// `min_area`); the `Grow` fields are fractions of the painting, turned into the pixel
+/// figures of [`collect_grown`] by [`CollectParams::grown`]. The field docs are the node's
+/// user docs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct CollectParams {
-    /// A region is dropped when more than this fraction of its pixels already belongs to a kept
-    /// stroke of the same layer (MSER regions of one layer are nested: this keeps one region per
-    /// stroke, the most stable first).
+    /// `Grow` (default: seeds grown to the stroke's extent) or `AsFound` (regions as they are).
+    pub mode: CollectMode,
+    /// `Grow`: the extent level τ; a stroke's pixels are where its layer's opacity exceeds it.
+    pub level: f32,
+    /// `Grow`: the soft rim reaches down to this opacity (`≥ level`: no rim).
+    pub soft: f32,
+    /// `Grow`: how far the soft rim reaches beyond the extent, as a fraction of the painting's
+    /// longer side.
+    pub rim: f64,
+    /// `Grow`: strokes smaller than this fraction of the painting's pixels are dropped (6·10⁻⁴:
+    /// 39 px at 256 px; on the stroke benchmark a true stroke shows at least ~10⁻³ of the
+    /// painting in 95 % of cases, and the smaller regions are slivers of soft edges and
+    /// crossings: F1@0.5 rises on every set against 3·10⁻⁴, mIoU stays).
+    pub min_stroke: f64,
+    /// `Grow`: strokes larger than this fraction of the painting's pixels are dropped (a layer
+    /// of ground or paper, not a brush stroke).
+    pub max_stroke: f64,
+    /// `Grow`: split strokes of one layer that cross, where their medial axis goes straight on
+    /// through a junction (a character in one ink).
+    pub crossings: bool,
+    /// `Grow` with `crossings`: two branches of a junction are one stroke when they bend by at
+    /// most this many degrees.
+    pub max_bend: f32,
+    /// `Grow` with `crossings`: a branch chain shorter than this fraction of the painting's
+    /// longer side is no stroke of its own (brush fibres at a stroke's end are short).
+    pub min_chain: f64,
+    /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
+    /// kept stroke of its layer (nested MSER regions: the most stable is kept).
+    #[schemars(range(min = 0, max = 1))]
     pub max_overlap: f64,
-    /// Strokes with fewer pixels than this (after overlaps are removed) are dropped.
+    /// `AsFound`: strokes smaller than this many pixels (after overlaps are removed) are
+    /// dropped.
     pub min_area: usize,
 }
 
 impl Default for CollectParams {
     fn default() -> Self {
         CollectParams {
+            mode: CollectMode::Grow,
+            level: 0.5,
+            soft: 0.1,
+            rim: 0.01,
+            min_stroke: 6e-4,
+            max_stroke: 0.5,
+            crossings: true,
+            max_bend: 40.0,
+            min_chain: 0.15,
             max_overlap: 0.2,
             min_area: 30,
         }
     }
+}
+
+impl CollectParams {
+    /// The `Grow` parameters in pixels of a `width × height` painting.
+    #[must_use]
+    pub fn grown(&self, width: usize, height: usize) -> GrownParams {
+        let side = width.max(height) as f64;
+        GrownParams {
+            extent: ExtentParams {
+                extent: self.level,
+                soft: self.soft,
+                rim: (self.rim * side).round() as usize,
+            },
+            min_area: area_px(self.min_stroke, width * height),
+            max_area: area_px(self.max_stroke, width * height),
+            crossings: self.crossings.then(|| CrossingParams {
+                max_bend: self.max_bend,
+                min_pixels: (self.min_chain * side) as f32,
+                ..CrossingParams::default()
+            }),
+        }
+    }
+}
+
+/// A fraction of `total` pixels, rounded, at least 1.
+pub(crate) fn area_px(fraction: f64, total: usize) -> usize {
+    ((fraction * total as f64).round() as usize).max(1)
 }
 
 /// Turns regions into strokes.

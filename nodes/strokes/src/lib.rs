@@ -17,7 +17,7 @@ pub mod nodes;
 
 pub use relievo_nodes_strokeset::{folder, overlay, regions};
 
-pub use collect::{CollectError, CollectParams, GrownParams, collect, collect_grown};
+pub use collect::{CollectError, CollectMode, CollectParams, GrownParams, collect, collect_grown};
 pub use extent::{
     ExtentParams, LayerStroke, SeedParams, bottom_is_ground, bottom_visible, grow_to_extent,
     persistence_seeds, with_lines,
@@ -27,6 +27,6 @@ pub use folder::{
     encode_folder, folder_files, load_folder, save_folder, save_folder_fs, stroke_file_name,
 };
 pub use mser::{MserError, MserParams, Polarity, Region, mser};
-pub use mser_coherent::{CoherentMserParams, CoverageTerm, mser_coherent};
+pub use mser_coherent::{CoherentMserParams, CoverageTerm, Select, mser_coherent};
 pub use nodes::register;
 pub use regions::{NO_LAYER, RegionEntry, Regions};

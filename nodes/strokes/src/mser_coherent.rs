@@ -42,39 +42,93 @@
 //! `g / 255 > background` (Fig. 4.10: "no region is selected from the background").
 
 use crate::mser::{Flood, MserError, NONE, Region, Tree, check_delta_and_areas, check_len};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 /// The third term of Eq. 4.11 (see the module documentation).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub enum CoverageTerm {
     /// `+ (1 − |Q| / |∂S|)`: penalises regions whose boundary is little covered by lines, as the
     /// thesis text describes.
+    #[default]
     AsDescribed,
     /// `− |1 − |Q| / |S||`, literally as printed in Eq. 4.11.
     AsPrinted,
 }
 
-/// Parameters of [`mser_coherent`]. The thesis gives no values; Δ and the areas default to
-/// OpenCV's MSER defaults (the thesis builds on that implementation).
-#[derive(Clone, Debug, PartialEq)]
+/// Which extremal regions of a layer's opacity `strokes.mser_coherent` keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum Select {
+    /// Split the layer where its strokes meet: flood the opacity from its maxima down to
+    /// `extent` and keep two components apart wherever both are at least `seed_area` large
+    /// and rise at least `persistence` above the valley between them (their dynamics); each
+    /// kept component is a seed for `strokes.collect` to grow to the stroke's extent
+    /// ([`crate::extent::persistence_seeds`]). Not in the thesis: its stable regions are
+    /// stroke cores and slivers (see the crate docs).
+    #[default]
+    Valleys,
+    /// The thesis's selection (§4.2.2): the maximally stable regions by Eq. 4.11's γ
+    /// ([`mser_coherent`]), with `delta`, `min_area`, `max_area`, `max_variation`,
+    /// `background` and `coverage`.
+    Stable,
+}
+
+/// Parameters of `strokes.mser_coherent`: [`mser_coherent`] reads the `Stable` fields
+/// (`delta` … `coverage`), the node the `Valleys` ones (for
+/// [`crate::extent::persistence_seeds`]). The thesis gives no values; Δ and the areas default
+/// to OpenCV's MSER defaults (the thesis builds on that implementation). The field docs are
+/// the node's user docs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct CoherentMserParams {
-    /// Δ in opacity levels of 1/255 (5).
+    /// Which regions are kept: `Valleys` (seeds split at opacity valleys and coherent lines,
+    /// the default) or `Stable` (the thesis's Eq. 4.11 maximally stable regions).
+    pub select: Select,
+    /// `Valleys`: the least depth, in opacity, of the valley between two strokes of one layer.
+    pub persistence: f32,
+    /// `Valleys`: the least size of a seed, as a fraction of the painting's pixels.
+    pub seed_area: f64,
+    /// `Valleys`: the extent level τ: only opacities above it take part (a stroke's pixel set
+    /// is `α > τ`).
+    pub extent: f32,
+    /// `Valleys`: set the coherent-line pixels to the layer's smallest opacity first (Eq. 4.10),
+    /// so a line closing off part of a layer splits it.
+    pub lines_at_minimum: bool,
+    /// `Valleys`: the bottom layer is the ground (paper or canvas, never a stroke) when what
+    /// shows of it (`∏ (1 − α_j)` of the layers above) exceeds `extent` on at least this share
+    /// of the painting; otherwise it was painted over and its visible parts are seeded like any
+    /// layer's. 0: always the ground (the thesis). Measured on the painted stroke benchmark,
+    /// where the first, canvas-covering layer's colour becomes the bottom layer (README).
+    #[schemars(range(min = 0, max = 1))]
+    pub ground_share: f64,
+    /// `Stable`: Δ in opacity levels of 1/255 (5).
+    #[schemars(range(min = 1, max = 255))]
     pub delta: u32,
-    /// Smallest region in pixels (60).
+    /// `Stable`: smallest region, pixels (60).
+    #[schemars(range(min = 1))]
     pub min_area: u32,
-    /// Largest region in pixels (14400).
+    /// `Stable`: largest region, pixels (14400).
     pub max_area: u32,
-    /// Largest accepted γ (0.75: with [`CoverageTerm::AsDescribed`], a region that is stable in
-    /// area needs at least a quarter of its boundary on coherent lines).
+    /// `Stable`: largest accepted γ of Eq. 4.11 (0.75: with `AsDescribed` coverage, a region
+    /// that is stable in area needs at least a quarter of its boundary on coherent lines).
+    #[schemars(range(min = 0))]
     pub max_variation: f64,
-    /// Regions whose threshold opacity is at most this are background (0.05).
+    /// `Stable`: regions whose threshold opacity is at most this are background and dropped.
+    #[schemars(range(min = 0, max = 1))]
     pub background: f32,
-    /// Form of the coverage term.
+    /// `Stable`: form of Eq. 4.11's coverage term.
     pub coverage: CoverageTerm,
 }
 
 impl Default for CoherentMserParams {
     fn default() -> Self {
         CoherentMserParams {
+            select: Select::Valleys,
+            persistence: 0.3,
+            seed_area: 2e-4,
+            extent: 0.5,
+            lines_at_minimum: false,
+            ground_share: 0.5,
             delta: 5,
             min_area: 60,
             max_area: 14400,

@@ -41,7 +41,7 @@ use std::path::{Path, PathBuf};
 pub use augment::AugmentParams;
 pub use dataset::{Dataset, FORMAT, Origin, Outcome, Summary, TEMP_PREFIX, sample_dir_name};
 pub use library::{STANDARD_PROCEDURAL, StrokeLibrary, StrokeTemplate};
-pub use nodes::{Library, Paint, PaintNodeParams, register};
+pub use nodes::{Library, Paint, SynthPaintParams, register};
 pub use paint::{PaintParams, PaintStats, StopReason, srgb_to_linear};
 pub use sample::{
     CANVAS_FILE, EDGES_FILE, HEIGHT_FILE, SAMPLE_FILE, Sample, encode_sample, paint, sample,

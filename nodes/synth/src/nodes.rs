@@ -5,7 +5,6 @@ use relievo_types::{Image, StrokeSet};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::augment::AugmentParams;
 use crate::library::StrokeLibrary;
 use crate::paint::PaintParams;
 
@@ -27,66 +26,20 @@ pub enum Library {
     Procedural,
 }
 
-/// Parameters of `synth.paint`.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+/// Parameters of `synth.paint`: the arguments of [`crate::paint`] (the seed, the stroke
+/// library and the painting parameters), so every option of the painting loop, the lighting
+/// and the augmentation is a node parameter, with the library's defaults.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
-pub struct PaintNodeParams {
+pub struct SynthPaintParams {
     /// Seed of every random choice (coverage target, strokes, light, augmentation).
     pub seed: u64,
-    /// Stop when a random share in `[min, max]` of the canvas is covered (thesis: 0.7–1).
-    #[schemars(inner(range(min = 0, max = 1)))]
-    pub coverage: [f32; 2],
-    /// At most this many strokes are kept (0 = one per 8 pixels); strokes tried are capped at
-    /// four times this.
-    #[schemars(range(max = 65535))]
-    pub max_strokes: usize,
-    /// Stroke length as a share of the painting's longer side, `[min, max]`, log-uniform.
-    #[schemars(inner(range(min = 0.001, max = 1)))]
-    pub stroke_size: [f32; 2],
-    /// Direction towards the light `[x, y, z]` (x right, y down, z > 0 towards the viewer);
-    /// unset: random from the seed.
-    pub light: Option<[f32; 3]>,
-    /// Relief strength of the lighting (0 = flat, no shading).
-    #[schemars(range(min = 0))]
-    pub relief: f32,
-    /// Apply data augmentation (flips, rotations, distortion, noise, hue shift).
-    pub augment: bool,
     /// Which strokes to paint with.
     pub library: Library,
-}
-
-impl Default for PaintNodeParams {
-    fn default() -> Self {
-        let p = PaintParams::default();
-        PaintNodeParams {
-            seed: 0,
-            coverage: p.coverage,
-            max_strokes: p.max_strokes,
-            stroke_size: p.stroke_size,
-            light: p.light,
-            relief: p.relief,
-            augment: false,
-            library: Library::Standard,
-        }
-    }
-}
-
-impl PaintNodeParams {
-    fn paint_params(&self) -> PaintParams {
-        PaintParams {
-            coverage: self.coverage,
-            max_strokes: self.max_strokes,
-            stroke_size: self.stroke_size,
-            light: self.light,
-            relief: self.relief,
-            augment: if self.augment {
-                AugmentParams::default()
-            } else {
-                AugmentParams::off()
-            },
-            ..PaintParams::default()
-        }
-    }
+    /// How to paint, light and augment (Algorithm 2; [`PaintParams`]): augmentation (line 21)
+    /// is on by default, as for training data; `augment: (enabled: false)` paints one
+    /// painting as it is (the shipped relief graphs do).
+    pub paint: PaintParams,
 }
 
 fn library(which: Library) -> &'static StrokeLibrary {
@@ -115,7 +68,7 @@ impl Node for Paint {
         error, until a random 70-100 % of the canvas is covered. The height map adds each \
         stroke's alpha after flattening the heights under it; the painting is lit from its \
         normals. Optional augmentation keeps the ground truth exact.";
-    type Params = PaintNodeParams;
+    type Params = SynthPaintParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>(
             "scene",
@@ -133,14 +86,9 @@ impl Node for Paint {
         .output::<Image>("height", "height map in stroke thicknesses; one channel")
         .output::<StrokeSet>("strokes", "the strokes in paint order, full alphas, labels");
     }
-    fn run(params: &PaintNodeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &SynthPaintParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let scene = io.input::<Image>("scene")?;
-        let s = crate::paint(
-            scene,
-            library(params.library),
-            &params.paint_params(),
-            params.seed,
-        )?;
+        let s = crate::paint(scene, library(params.library), &params.paint, params.seed)?;
         io.set("painting", s.painting);
         io.set("canvas", s.canvas);
         io.set("edges", s.edges);
@@ -171,7 +119,7 @@ mod tests {
     }
 
     fn run(
-        params: &PaintNodeParams,
+        params: &SynthPaintParams,
         scene: Image,
     ) -> Result<BTreeMap<&'static str, AnyValue>, NodeError> {
         let mut r = Registry::new();
@@ -198,10 +146,7 @@ mod tests {
 
     #[test]
     fn defaults_are_valid_and_every_library_has_strokes() {
-        PaintNodeParams::default()
-            .paint_params()
-            .validate()
-            .unwrap();
+        SynthPaintParams::default().paint.validate().unwrap();
         for l in [Library::Standard, Library::Bundled, Library::Procedural] {
             assert!(!library(l).is_empty());
         }
@@ -216,10 +161,12 @@ mod tests {
             (0..24 * 16 * 3).map(|i| (i % 7) as f32 / 7.0).collect(),
         )
         .unwrap();
-        let params = PaintNodeParams {
+        // Augmentation off: a quarter turn would swap the painting's sides.
+        let mut params = SynthPaintParams {
             library: Library::Procedural,
-            ..PaintNodeParams::default()
+            ..SynthPaintParams::default()
         };
+        params.paint.augment = crate::augment::AugmentParams::off();
         let out = run(&params, scene).unwrap();
         let set = out["strokes"].downcast_ref::<StrokeSet>().unwrap();
         set.validate().unwrap();
@@ -233,10 +180,8 @@ mod tests {
 
     #[test]
     fn bad_parameters_fail_the_node_without_panicking() {
-        let params = PaintNodeParams {
-            coverage: [0.9, 0.1],
-            ..PaintNodeParams::default()
-        };
+        let mut params = SynthPaintParams::default();
+        params.paint.coverage = [0.9, 0.1];
         let e = run(&params, Image::filled(8, 8, 3, 0.5)).unwrap_err();
         assert!(e.to_string().contains("coverage"), "{e}");
     }

@@ -42,6 +42,7 @@ use relievo_nodes_strokeset::folder::MAX_STROKE_ID;
 pub struct PaintParams {
     /// Stop when this share of the canvas is covered: a random number in `[min, max]` per
     /// painting (Algorithm 2 line 3: `rand(0.7, 1)`).
+    #[schemars(inner(range(min = 0, max = 1)))]
     pub coverage: [f32; 2],
     /// A pixel counts as covered once the accumulated opacity of the strokes on it exceeds
     /// this.
@@ -49,9 +50,11 @@ pub struct PaintParams {
     /// Length of a placed stroke along its axis, as a share of the painting's longer side:
     /// log-uniform in `[min, max]`. (The thesis does not resize its strokes; a library of
     /// 64-pixel strokes needs scaling to paint images of any size.)
+    #[schemars(inner(range(min = 0.001, max = 1)))]
     pub stroke_size: [f32; 2],
     /// At most this many strokes are kept; 0 = one per 8 pixels, at least 64 and at most
     /// 65535 (the most a stroke-set folder's 16-bit `labels.png` can name).
+    #[schemars(range(max = 65535))]
     pub max_strokes: usize,
     /// At most this many strokes are tried; 0 = four times `max_strokes`.
     pub max_tries: usize,
@@ -65,6 +68,7 @@ pub struct PaintParams {
     pub light: Option<[f32; 3]>,
     /// Relief strength: surface slope per unit of height gradient, where one stroke adds
     /// its alpha (Algorithm 2 line 14: `ST = SA`) in units of one pixel.
+    #[schemars(range(min = 0))]
     pub relief: f32,
     /// Ambient share of the light: `shade = ambient + (1 − ambient) · max(0, n·l) / l_z`, so
     /// that flat canvas keeps its colour.
