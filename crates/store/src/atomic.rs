@@ -239,17 +239,26 @@ pub fn replace_dir(dir: &Path, files: &[(String, Vec<u8>)]) -> io::Result<()> {
 }
 
 fn fill_dir(tmp: &Path, files: &[(String, Vec<u8>)]) -> io::Result<()> {
-    for (name, bytes) in files {
-        let path = tmp.join(name);
-        let sub = parent_dir(&path);
-        fs::create_dir_all(sub)?;
+    // Sub-folders first (one thread), then the files, synced on many threads at once
+    // (`par_io`: one `fsync` at a time is what made a folder of a few hundred strokes slow).
+    let mut subs: Vec<&Path> = files
+        .iter()
+        .filter_map(|(name, _)| Path::new(name).parent())
+        .filter(|p| !p.as_os_str().is_empty())
+        .collect();
+    subs.sort_unstable();
+    subs.dedup();
+    for sub in subs {
+        fs::create_dir_all(tmp.join(sub))?;
+    }
+    crate::par_io(files, |(name, bytes)| {
         let mut f = OpenOptions::new()
             .write(true)
             .create_new(true)
-            .open(&path)?;
+            .open(tmp.join(name))?;
         f.write_all(bytes)?;
-        f.sync_all()?;
-    }
+        f.sync_all()
+    })?;
     sync_dir(tmp);
     Ok(())
 }

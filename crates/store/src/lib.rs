@@ -42,10 +42,12 @@
 //! variable is read once per `open`; an unparseable value is ignored.
 
 mod atomic;
+mod parallel;
 mod record;
 mod size;
 
 pub use atomic::{TEMP_PREFIX, process_alive, remove_stale_temps, replace_dir, write_atomic};
+pub use parallel::par_io;
 pub use record::{FileRef, FolderRef, KeyRecord, OutputRef};
 pub use size::{format_size, parse_size};
 
