@@ -56,9 +56,17 @@ pub struct SolveParams {
     /// The image pyramid is halved until its longer side is at most this (the coarsest level).
     #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub coarsest_side: usize,
-    /// Energy evaluations allowed per pyramid level (the coarsest level gets four times as many).
+    /// Energy evaluations allowed per pyramid level (the coarsest level gets four times as many,
+    /// the finest `fine_evals`).
     #[schemars(range(min = 1, max = 1_000_000))]
     pub max_evals: usize,
+    /// Energy evaluations allowed at the finest level. It starts from the upsampled solution
+    /// of the level below (and, with `init: Nearest`, the painting's flat paint as itself), so
+    /// it only refines edges, and an evaluation there costs four times one of the level below:
+    /// at 512 px with 12 colours, 40 evaluations took three quarters of the solve. Measured on
+    /// `relievo bench-strokes` (README): 10 moves no set's mIoU or F1@0.5 by more than 0.01.
+    #[schemars(range(min = 1, max = 1_000_000))]
+    pub fine_evals: usize,
     /// Quasi-Newton memory (correction pairs).
     #[schemars(range(min = 1, max = 100))]
     pub memory: usize,
@@ -177,6 +185,7 @@ impl Default for SolveParams {
             edge_norm: EdgeNorm::default(),
             coarsest_side: 32,
             max_evals: 40,
+            fine_evals: 10,
             memory: 5,
             ftol: 1e-7,
             pgtol: 1e-6,
@@ -468,6 +477,9 @@ pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput
         );
         let budget = if prev.is_none() {
             4 * params.max_evals
+        } else if li == 0 && !params.preview {
+            // The full resolution (a preview's last level is a coarse one: `max_evals`).
+            params.fine_evals
         } else {
             params.max_evals
         };

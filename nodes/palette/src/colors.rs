@@ -127,18 +127,23 @@ impl ColorSet {
     pub fn farthest_vertex(&self, hull: &Hull) -> f64 {
         hull.vertices()
             .iter()
-            .map(|v| {
-                let v = v.map(|c| c.clamp(0.0, 1.0));
-                self.colors
-                    .par_iter()
-                    .map(|p| {
-                        let d = [p[0] - v[0], p[1] - v[1], p[2] - v[2]];
-                        d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-                    })
-                    .reduce(|| f64::INFINITY, f64::min)
-                    .sqrt()
-            })
+            .map(|v| self.nearest_distance(*v))
             .fold(0.0, f64::max)
+    }
+
+    /// The distance from `v` (clamped to the RGB cube) to its nearest colour of the set (sRGB
+    /// `[0, 1]` units); infinite for an empty set.
+    #[must_use]
+    pub fn nearest_distance(&self, v: [f64; 3]) -> f64 {
+        let v = v.map(|c| c.clamp(0.0, 1.0));
+        self.colors
+            .par_iter()
+            .map(|p| {
+                let d = [p[0] - v[0], p[1] - v[1], p[2] - v[2]];
+                d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+            })
+            .reduce(|| f64::INFINITY, f64::min)
+            .sqrt()
     }
 
     /// The pixel-weighted `q`-quantile (`q` in `[0, 1]`) of the distances of the pixels

@@ -340,10 +340,27 @@ impl Hull {
                 if !outside {
                     return 0.0;
                 }
-                self.faces
-                    .iter()
-                    .map(|f| point_triangle_distance(p, v[f[0]], v[f[1]], v[f[2]]))
-                    .fold(f64::INFINITY, f64::min)
+                // The nearest boundary point lies on a face whose plane has `p` on its outer
+                // side, so those go first; a face is never nearer than its plane, so the others
+                // are measured only when their plane is nearer than the best so far (with a
+                // margin far above rounding: the minimum is the one over all faces).
+                let tri = |f: &[usize; 3]| point_triangle_distance(p, v[f[0]], v[f[1]], v[f[2]]);
+                let mut best = f64::INFINITY;
+                for (f, pl) in self.faces.iter().zip(&self.planes) {
+                    if (*pl).is_some_and(|(n, d)| dot(n, p) - d > 0.0) {
+                        best = best.min(tri(f));
+                    }
+                }
+                for (f, pl) in self.faces.iter().zip(&self.planes) {
+                    let skip = (*pl).is_some_and(|(n, d)| {
+                        let s = dot(n, p) - d;
+                        s > 0.0 || -s * (1.0 - 1e-9) >= best
+                    });
+                    if !skip {
+                        best = best.min(tri(f));
+                    }
+                }
+                best
             }
         }
     }

@@ -47,6 +47,7 @@ pub use simplify::{Objective, min_vertices, simplify};
 use relievo_types::Image;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::ops::ControlFlow;
 use thiserror::Error;
 
@@ -258,6 +259,19 @@ pub fn simplified_hull(
             }
             let mut best = full.clone();
             let reach = params.auto_reach;
+            // A collapse replaces two vertices by one and keeps the others: each vertex's
+            // nearest-colour distance is measured once (by its exact coordinates).
+            let mut nearest: HashMap<[u64; 3], f64> = HashMap::new();
+            let mut farthest_vertex = |h: &Hull| {
+                h.vertices()
+                    .iter()
+                    .map(|v| {
+                        *nearest
+                            .entry(v.map(f64::to_bits))
+                            .or_insert_with(|| colors.nearest_distance(*v))
+                    })
+                    .fold(0.0, f64::max)
+            };
             let last = simplify(full, min, params.objective, |h| {
                 let err = match h.clipped() {
                     Ok(c) if c == *h => 0.0,
@@ -267,7 +281,7 @@ pub fn simplified_hull(
                 if err > rms {
                     return ControlFlow::Break(());
                 }
-                if reach > 0.0 && colors.farthest_vertex(h) > reach {
+                if reach > 0.0 && farthest_vertex(h) > reach {
                     return ControlFlow::Break(());
                 }
                 best = h.clone();

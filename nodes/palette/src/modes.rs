@@ -14,7 +14,7 @@
 
 use crate::colors::ColorSet;
 use crate::geom::dist;
-use std::collections::HashMap;
+use rayon::prelude::*;
 
 /// The colour modes of `colors`, densest first: every distinct colour's *mass* is the number
 /// of pixels within `radius` of it (L∞, sRGB `[0, 1]` units, rounded to 8-bit steps), its
@@ -31,19 +31,25 @@ pub fn colour_modes(
     max: usize,
 ) -> Vec<[f64; 3]> {
     let code = |p: &[f64; 3]| p.map(|c| (c * 255.0).round() as i32);
-    let index: HashMap<[i32; 3], usize> = colors
+    let packed = |c: [i32; 3]| (c[0] << 16) | (c[1] << 8) | c[2];
+    // The colours by their 8-bit code: a neighbourhood's colours of one (r, g) lie in one run
+    // of codes (b from c − r to c + r), found by a binary search.
+    let mut index: Vec<(i32, usize)> = colors
         .colors
         .iter()
         .enumerate()
-        .map(|(i, p)| (code(p), i))
+        .map(|(i, p)| (packed(code(p)), i))
         .collect();
+    // One entry per code (the last colour with it, as a map from codes would keep).
+    index.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)));
+    index.dedup_by_key(|e| e.0);
     let r = (radius * 255.0).round().max(0.0) as i32;
     let total = colors.pixels() as f64;
     let need = share * total;
-    // Mass and weighted mean of each colour's neighbourhood.
+    // Mass and weighted mean of each colour's neighbourhood, summed in (r, g, b) order.
     let mut mass: Vec<(u64, [f64; 3], usize)> = colors
         .colors
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, p)| {
             let c = code(p);
@@ -51,13 +57,19 @@ pub fn colour_modes(
             let mut sum = [0.0f64; 3];
             for dr in -r..=r {
                 for dg in -r..=r {
-                    for db in -r..=r {
-                        if let Some(&j) = index.get(&[c[0] + dr, c[1] + dg, c[2] + db]) {
-                            let n = u64::from(colors.counts[j]);
-                            m += n;
-                            for (s, c) in sum.iter_mut().zip(colors.colors[j]) {
-                                *s += c * n as f64;
-                            }
+                    let (cr, cg) = (c[0] + dr, c[1] + dg);
+                    if !(0..=255).contains(&cr) || !(0..=255).contains(&cg) {
+                        continue;
+                    }
+                    let (b0, b1) = ((c[2] - r).max(0), (c[2] + r).min(255));
+                    let (lo, hi) = (packed([cr, cg, b0]), packed([cr, cg, b1]));
+                    let start = index.partition_point(|e| e.0 < lo);
+                    for &(k, j) in index[start..].iter().take_while(|e| e.0 <= hi) {
+                        debug_assert!(k >= lo);
+                        let n = u64::from(colors.counts[j]);
+                        m += n;
+                        for (s, c) in sum.iter_mut().zip(colors.colors[j]) {
+                            *s += c * n as f64;
                         }
                     }
                 }
