@@ -6,6 +6,7 @@ use crate::order::search_order;
 pub use crate::solve::OrderChoice;
 use crate::solve::{SolveInput, SolveParams, solve};
 use crate::stack::LayerStack;
+use rayon::prelude::*;
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_flow::FlowField;
 use relievo_nodes_image::io::{EncodeOptions, encode_png};
@@ -241,24 +242,31 @@ impl Node for Save {
         }
         let stack = io.input::<LayerStack>("layers")?;
         let opts = EncodeOptions::default();
-        let mut files = Vec::with_capacity(2 * stack.len());
+        let linear = EncodeOptions {
+            transfer: relievo_nodes_image::io::Transfer::Linear,
+            ..opts
+        };
+        // `layer_i.png` for every layer, `alpha_i.png` above the background, then the sheet
+        // (`None`); each file is encoded on its own, in parallel, and the list keeps this order.
+        let mut jobs: Vec<(String, Option<(usize, bool)>)> = Vec::with_capacity(2 * stack.len());
         for i in 0..stack.len() {
-            files.push((format!("layer_{i}.png"), encode_png(&stack.rgba(i), &opts)?));
+            jobs.push((format!("layer_{i}.png"), Some((i, false))));
             if i > 0 {
-                let linear = EncodeOptions {
-                    transfer: relievo_nodes_image::io::Transfer::Linear,
-                    ..opts
-                };
-                files.push((
-                    format!("alpha_{i}.png"),
-                    encode_png(&stack.alpha_image(i), &linear)?,
-                ));
+                jobs.push((format!("alpha_{i}.png"), Some((i, true))));
             }
         }
-        files.push((
-            "layers.png".to_string(),
-            encode_png(&contact_sheet(stack), &opts)?,
-        ));
+        jobs.push(("layers.png".to_string(), None));
+        let files: Vec<(String, Vec<u8>)> = jobs
+            .into_par_iter()
+            .map(|(name, job)| {
+                let bytes = match job {
+                    Some((i, false)) => encode_png(&stack.rgba(i), &opts),
+                    Some((i, true)) => encode_png(&stack.alpha_image(i), &linear),
+                    None => encode_png(&contact_sheet(stack), &opts),
+                }?;
+                Ok((name, bytes))
+            })
+            .collect::<Result<_, relievo_nodes_image::io::ImageIoError>>()?;
         // The folder is replaced whole: no layer file of an earlier, larger stack stays.
         io.write_folder(&io.resolve(&params.dir), &files)
     }

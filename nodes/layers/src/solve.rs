@@ -64,7 +64,10 @@ pub struct SolveParams {
     /// of the level below (and, with `init: Nearest`, the painting's flat paint as itself), so
     /// it only refines edges, and an evaluation there costs four times one of the level below:
     /// at 512 px with 12 colours, 40 evaluations took three quarters of the solve. Measured on
-    /// `relievo bench-strokes` (README): 10 moves no set's mIoU or F1@0.5 by more than 0.01.
+    /// `relievo bench-strokes` (256 px, 8 per set), 40 → 10 evaluations: mIoU / F1@0.5
+    /// 0.888 / 0.812 → 0.875 / 0.805 (calligraphy, distinct colours), 0.730 / 0.789 both (one
+    /// ink), 0.403 / 0.235 → 0.407 / 0.236 (painted, distinct), 0.315 / 0.165 → 0.361 / 0.188
+    /// (painted, similar: fewer steps keep more of the nearest-colour start).
     #[schemars(range(min = 1, max = 1_000_000))]
     pub fine_evals: usize,
     /// Quasi-Newton memory (correction pairs).
@@ -578,6 +581,7 @@ mod tests {
         };
         let params = SolveParams {
             max_evals: 400,
+            fine_evals: 400,
             ..SolveParams::with_weights(Weights::EQ_4_3)
         };
         let out = solve(&input, &params).unwrap();

@@ -35,6 +35,7 @@ fn painting(colors: &[[f32; 3]]) -> (usize, usize, Vec<[f32; 3]>) {
 fn params() -> SolveParams {
     SolveParams {
         max_evals: 200,
+        fine_evals: 200,
         ..SolveParams::with_weights(relievo_nodes_layers::Weights::EQ_4_3)
     }
 }

@@ -77,8 +77,15 @@ fn references() -> Vec<Reference> {
         .collect()
 }
 
+/// Eq. 4.3 with 40 evaluations at every level, the full resolution included (Tan et al. solve
+/// every level to convergence). The default `fine_evals: 10` (for speed; measured on the
+/// stroke benchmark) is above Tan et al. on one reference: Starry Night, n = 6, our palette,
+/// RMSE 5.636 against their 5.482.
 fn eq_4_3() -> SolveParams {
-    SolveParams::with_weights(Weights::EQ_4_3)
+    SolveParams {
+        fine_evals: 40,
+        ..SolveParams::with_weights(Weights::EQ_4_3)
+    }
 }
 
 #[test]

@@ -31,6 +31,8 @@ pub struct Hull {
     /// Unit outward normal and offset of each face (`n · x = d` on the plane); `None` for a
     /// sliver face.
     planes: Vec<Option<(V3, f64)>>,
+    /// The defined planes as `[n_x, n_y, n_z, d]`, packed for the inside test.
+    packed: Vec<[f64; 4]>,
     dim: usize,
     /// Polygon plane normal (unit), for `dim == 2`.
     normal: V3,
@@ -103,6 +105,7 @@ impl Hull {
             vertices: vec![p],
             faces: Vec::new(),
             planes: Vec::new(),
+            packed: Vec::new(),
             dim: 0,
             normal: [0.0; 3],
         }
@@ -123,6 +126,7 @@ impl Hull {
             vertices: vec![lo.1, hi.1],
             faces: Vec::new(),
             planes: Vec::new(),
+            packed: Vec::new(),
             dim: 1,
             normal: [0.0; 3],
         }
@@ -170,6 +174,7 @@ impl Hull {
             vertices: chain.iter().map(|q| pts[q.2]).collect(),
             faces: Vec::new(),
             planes: Vec::new(),
+            packed: Vec::new(),
             dim: 2,
             normal: n,
         }
@@ -181,6 +186,7 @@ impl Hull {
             vertices,
             faces: Vec::new(),
             planes: Vec::new(),
+            packed: Vec::new(),
             dim: 2,
             normal,
         }
@@ -241,11 +247,17 @@ impl Hull {
                     (n, dot(n, a))
                 })
             })
+            .collect::<Vec<_>>();
+        let packed = planes
+            .iter()
+            .flatten()
+            .map(|(n, d): &(V3, f64)| [n[0], n[1], n[2], *d])
             .collect();
         Hull {
             vertices,
             faces,
             planes,
+            packed,
             dim: 3,
             normal: [0.0; 3],
         }
@@ -332,11 +344,11 @@ impl Hull {
                 }
             }
             _ => {
+                // Every plane is tested (no early exit: the packed loop is branch free).
                 let outside = self
-                    .planes
+                    .packed
                     .iter()
-                    .flatten()
-                    .any(|(n, d)| dot(*n, p) - d > 0.0);
+                    .fold(false, |o, q| o | (dot([q[0], q[1], q[2]], p) - q[3] > 0.0));
                 if !outside {
                     return 0.0;
                 }
@@ -430,6 +442,39 @@ mod tests {
         v.push([0.5, 0.5, 0.5]);
         v.push([0.25, 0.5, 0.75]);
         v
+    }
+
+    #[test]
+    fn outside_distance_is_the_nearest_face_of_all() {
+        // The pruned search (faces seen from the point first, others only when their plane is
+        // nearer) gives the minimum over every face, on a random hull and points around it.
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pts: Vec<V3> = (0..60)
+            .map(|_| [0.2 + 0.6 * rnd(), 0.2 + 0.6 * rnd(), 0.2 + 0.6 * rnd()])
+            .collect();
+        let h = Hull::from_points(&pts).unwrap();
+        assert_eq!(h.dimension(), 3);
+        let v = h.vertices();
+        for _ in 0..2000 {
+            let p = [1.4 * rnd() - 0.2, 1.4 * rnd() - 0.2, 1.4 * rnd() - 0.2];
+            let d = h.outside_distance(p);
+            if h.max_plane_distance(p) <= 0.0 {
+                assert_eq!(d, 0.0);
+                continue;
+            }
+            let all = h
+                .faces()
+                .iter()
+                .map(|f| point_triangle_distance(p, v[f[0]], v[f[1]], v[f[2]]))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(d.to_bits(), all.to_bits(), "{p:?}");
+        }
     }
 
     #[test]
