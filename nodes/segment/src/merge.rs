@@ -138,6 +138,25 @@ pub struct MergeParams {
     /// under 0.5 in `C = α K + (1 − α) B`) are no longer the stroke's (`paper_gaps`).
     /// Needs `background`.
     pub gaps: bool,
+    /// Never merge across a clean colour step (beyond the thesis and the fitted affinity;
+    /// 0 = off): adjacent regions whose boundary's colour contrast (`Rag::contrast`: the
+    /// CIELAB distance of the bands either side over their pooled spread + 1) is above this
+    /// stay apart whatever the affinity says. Strokes of near paints (a narrow palette ramp)
+    /// meet at steps of a few ΔE that the affinity, fitted on distinct colours, reads as
+    /// "same stroke". Specks under `min_share` still join their most affine neighbour.
+    #[schemars(range(min = 0))]
+    pub contrast: f32,
+    /// Never merge across the painting's colour steps (beyond the thesis; 0 = off): with
+    /// the thin colour steps of this size found as `segment.trapped_ball`'s `color_step`
+    /// finds them (sRGB, [0, 1]), adjacent regions whose shared boundary runs along such
+    /// steps for at least `step_share` of its length stay apart whatever the affinity says.
+    /// The affinity was fitted on the edge net's boundaries and reads a boundary the net
+    /// does not mark between near paints as "same stroke". Specks still join a neighbour.
+    #[schemars(range(min = 0, max = 1))]
+    pub color_step: f32,
+    /// See `color_step`.
+    #[schemars(range(min = 0, max = 1))]
+    pub step_share: f32,
 }
 
 impl Default for MergeParams {
@@ -152,6 +171,9 @@ impl Default for MergeParams {
             background_model: default_background(),
             background_threshold: 0.5,
             gaps: true,
+            contrast: 0.0,
+            color_step: 0.01,
+            step_share: 0.5,
         }
     }
 }
@@ -319,6 +341,10 @@ struct Link {
     strong: f64,
     /// Band colour sums (L, a, b, count) on the `lo` side and on the `hi` side.
     band: [[f64; 4]; 2],
+    /// Band sums of squares (L², a², b²), sides as in `band`.
+    band2: [[f64; 3]; 2],
+    /// Pairs across it where the painting has a thin colour step ([`Rag::count_steps`]).
+    steps: f64,
 }
 
 impl Link {
@@ -326,10 +352,14 @@ impl Link {
         self.len += o.len;
         self.edge += o.edge;
         self.strong += o.strong;
+        self.steps += o.steps;
         for s in 0..2 {
             let from = if flip { 1 - s } else { s };
             for k in 0..4 {
                 self.band[s][k] += o.band[from][k];
+            }
+            for k in 0..3 {
+                self.band2[s][k] += o.band2[from][k];
             }
         }
     }
@@ -359,6 +389,9 @@ pub struct Rag {
     frame_total: f64,
     frame_lab: [f64; 3],
     light_p95: f64,
+    /// Boundaries along colour steps for at least this share are not merged by affinity
+    /// (above 1: no gate; set with the counts by [`Rag::count_steps`]'s caller).
+    pub step_gate: f64,
 }
 
 impl Rag {
@@ -512,6 +545,9 @@ impl Rag {
                             for (acc, &v) in link.band[slot].iter_mut().zip(c.iter()) {
                                 *acc += f64::from(v);
                             }
+                            for (acc, &v) in link.band2[slot].iter_mut().zip(c.iter()) {
+                                *acc += f64::from(v) * f64::from(v);
+                            }
                             link.band[slot][3] += 1.0;
                         }
                     }
@@ -537,6 +573,7 @@ impl Rag {
             frame_total: frame_total.max(1.0),
             frame_lab,
             light_p95,
+            step_gate: f64::INFINITY,
         })
     }
 
@@ -626,6 +663,75 @@ impl Rag {
         ]
         .map(|v| v as f32)
         .to_vec()
+    }
+
+    /// The colour contrast across the boundary of adjacent regions `a` and `b`: the CIELAB
+    /// distance between the mean colours of the bands on either side, over their pooled
+    /// standard deviation (RMS over the three channels) plus 1 (a ΔE of 1 is about the
+    /// smallest visible step). Two paints of near colour meeting at a clean step give a
+    /// high contrast even when the step is a few ΔE; a step inside a textured stroke
+    /// (bristle streaks, dry brush) is low against the texture's spread.
+    ///
+    /// # Panics
+    /// When `a` and `b` are not adjacent live regions.
+    #[must_use]
+    pub fn contrast(&self, a: u32, b: u32) -> f64 {
+        let link = &self.links[&key(a, b)];
+        let stats = |s: usize| -> Option<([f64; 3], f64)> {
+            let n = link.band[s][3];
+            if n < 1.0 {
+                return None;
+            }
+            let m = [0, 1, 2].map(|k| link.band[s][k] / n);
+            let var = (0..3)
+                .map(|k| (link.band2[s][k] / n - m[k] * m[k]).max(0.0))
+                .sum::<f64>()
+                / 3.0;
+            Some((m, var))
+        };
+        let (Some((ma, va)), Some((mb, vb))) = (stats(0), stats(1)) else {
+            return 0.0;
+        };
+        dist3(ma, mb) / (((va + vb) / 2.0).sqrt() + 1.0)
+    }
+
+    /// Counts, for every boundary of the map `labels` the graph was built on (before any
+    /// merge), the 4-adjacent pixel pairs across it where `step` (a mask of the painting's
+    /// thin colour steps, e.g. [`crate::fuse_color_edges`] of an empty mask) holds at
+    /// either pixel; [`Rag::step_share`] reads them.
+    ///
+    /// # Panics
+    /// When `labels` or `step` does not have the painting's pixel count.
+    pub fn count_steps(&mut self, labels: &[u32], step: &[bool]) {
+        let (w, h) = (self.w, self.h);
+        assert!(labels.len() == w * h && step.len() == w * h, "sizes differ");
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                for j in [(x + 1 < w).then(|| i + 1), (y + 1 < h).then(|| i + w)]
+                    .into_iter()
+                    .flatten()
+                {
+                    let (a, b) = (labels[i], labels[j]);
+                    if a != b && a != 0 && b != 0 && (step[i] || step[j]) {
+                        if let Some(l) = self.links.get_mut(&key(a, b)) {
+                            l.steps += 1.0;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The share of the boundary between adjacent regions `a` and `b` that runs along a
+    /// thin colour step of the painting (0 before [`Rag::count_steps`]).
+    ///
+    /// # Panics
+    /// When `a` and `b` are not adjacent live regions.
+    #[must_use]
+    pub fn step_share(&self, a: u32, b: u32) -> f64 {
+        let l = &self.links[&key(a, b)];
+        l.steps / l.len.max(1.0)
     }
 
     /// The region features [`REGION_FEATURES`] of region `r`.
@@ -757,12 +863,36 @@ pub fn merge_greedy(
     threshold: f32,
     min_area: f64,
 ) -> Result<usize, SegmentError> {
+    merge_greedy_gated(rag, affinity, threshold, min_area, 0.0)
+}
+
+/// [`merge_greedy`] where pairs whose boundary contrast ([`Rag::contrast`]) is above
+/// `contrast` are never merged by affinity (`contrast <= 0`: no gate); the speck merging
+/// at the end is not gated.
+///
+/// # Errors
+/// [`SegmentError::Params`] for a model of the wrong size.
+pub fn merge_greedy_gated(
+    rag: &mut Rag,
+    affinity: &Logistic,
+    threshold: f32,
+    min_area: f64,
+    contrast: f32,
+) -> Result<usize, SegmentError> {
     affinity.check("the merge affinity", PAIR_FEATURES.len())?;
     let mut version = vec![0u32; rag.regs.len()];
     let mut heap = BinaryHeap::new();
+    let gate = f64::from(contrast);
+    let step_gate = rag.step_gate;
     let push = |heap: &mut BinaryHeap<Cand>, rag: &Rag, version: &[u32], a: u32, b: u32| {
         let (a, b) = key(a, b);
-        let p = affinity.prob(&rag.pair_features(a, b));
+        let p = if (gate > 0.0 && rag.contrast(a, b) > gate)
+            || (step_gate <= 1.0 && rag.step_share(a, b) >= step_gate)
+        {
+            0.0
+        } else {
+            affinity.prob(&rag.pair_features(a, b))
+        };
         heap.push(Cand {
             p: p.to_bits(),
             a,
@@ -934,12 +1064,21 @@ pub fn merge_regions(
         bg.check("the background model", REGION_FEATURES.len())?;
     }
     let mut rag = Rag::new(painting, edges, labels, p.band)?;
+    if p.merge && p.color_step > 0.0 {
+        let none = vec![false; labels.len()];
+        rag.count_steps(
+            labels,
+            &crate::trapped_ball::fuse_color_edges(&none, painting, p.color_step),
+        );
+        rag.step_gate = f64::from(p.step_share);
+    }
     let total = (painting.width() * painting.height()) as f64;
-    merge_greedy(
+    merge_greedy_gated(
         &mut rag,
         &p.affinity,
         threshold,
         f64::from(min_share) * total,
+        p.contrast,
     )?;
     let background: Vec<bool> = match background_model {
         Some(bg) => (0..rag.regs.len() as u32)
@@ -1262,6 +1401,9 @@ mod tests {
             background_model: default_background(),
             background_threshold: 0.5,
             gaps: false,
+            contrast: 0.0,
+            color_step: 0.0,
+            step_share: 0.5,
         };
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[0], out[13]);
@@ -1279,6 +1421,49 @@ mod tests {
         )
         .unwrap();
         assert_eq!(*none.iter().max().unwrap(), 3);
+    }
+
+    #[test]
+    fn the_contrast_gate_keeps_near_paints_apart_but_not_texture() {
+        // Left and right halves 3 ΔE apart in lightness, no edge between them: the affinity
+        // merges them; with the gate they stay apart. A noisy (textured) pair with the same
+        // mean step has a low contrast and is merged either way.
+        let (w, h) = (30, 12);
+        let grey = |l: f32| {
+            // Linear grey of CIELAB lightness `l`.
+            let f = (l + 16.0) / 116.0;
+            f * f * f
+        };
+        let flat_pair = flat(w, h, |x, _| [grey(if x < 15 { 50.0 } else { 53.0 }); 3]);
+        let noisy_pair = flat(w, h, |x, y| {
+            let n = if (x * 7 + y * 13) % 2 == 0 { 6.0 } else { -6.0 };
+            [grey(if x < 15 { 50.0 + n } else { 53.0 + n }); 3]
+        });
+        let edges = Image::filled(w, h, 1, 0.0);
+        let labels: Vec<u32> = (0..w * h).map(|i| if i % w < 15 { 1 } else { 2 }).collect();
+        let flat_rag = Rag::new(&flat_pair, &edges, &labels, 3).unwrap();
+        let noisy_rag = Rag::new(&noisy_pair, &edges, &labels, 3).unwrap();
+        let (cf, cn) = (flat_rag.contrast(1, 2), noisy_rag.contrast(1, 2));
+        assert!(cf > 2.0 && cn < 1.0, "contrast flat {cf}, noisy {cn}");
+        let p = MergeParams {
+            affinity: simple_affinity(),
+            threshold: 0.5,
+            min_share: 0.0,
+            background: false,
+            gaps: false,
+            color_step: 0.0,
+            ..MergeParams::default()
+        };
+        let count = |img: &Image, p: &MergeParams| {
+            *merge_regions(img, &edges, &labels, p).unwrap().iter().max().unwrap()
+        };
+        assert_eq!(count(&flat_pair, &p), 1);
+        let gated = MergeParams {
+            contrast: 1.0,
+            ..p.clone()
+        };
+        assert_eq!(count(&flat_pair, &gated), 2);
+        assert_eq!(count(&noisy_pair, &gated), 1);
     }
 
     #[test]
@@ -1336,6 +1521,9 @@ mod tests {
             },
             background_threshold: 0.5,
             gaps: false,
+            contrast: 0.0,
+            color_step: 0.0,
+            step_share: 0.5,
         };
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[0], 0);
@@ -1356,6 +1544,9 @@ mod tests {
             background_model: default_background(),
             background_threshold: 0.5,
             gaps: false,
+            contrast: 0.0,
+            color_step: 0.0,
+            step_share: 0.5,
         };
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[5 * 30 + 20], out[5 * 30 + 21]);
@@ -1378,6 +1569,9 @@ mod tests {
             background_model: default_background(),
             background_threshold: 0.5,
             gaps: false,
+            contrast: 0.0,
+            color_step: 0.0,
+            step_share: 0.5,
         };
         assert!(merge_regions(&painting, &edges, &labels, &p).is_err());
         let p = MergeParams {

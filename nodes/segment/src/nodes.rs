@@ -5,7 +5,8 @@
 use crate::merge::{MergeParams, merge_regions};
 use crate::soft::{SoftParams, soft_segment};
 use crate::trapped_ball::{
-    TrappedBallParams, edge_mask, labels_to_regions, regions_to_labels, trapped_ball,
+    TrappedBallParams, edge_mask_hysteresis, fuse_color_edges, labels_to_regions, regions_to_labels,
+    trapped_ball,
 };
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_strokeset::Regions;
@@ -41,12 +42,17 @@ impl Node for TrappedBall {
         the trapped components dilated back and kept when large enough; then the rest is \
         flood-filled, edge pixels go to the region that reaches them first, and small regions \
         are merged into their longest-border neighbour. Every pixel ends in exactly one \
-        4-connected region; region k of the output is stroke id k + 1.";
+        4-connected region; region k of the output is stroke id k + 1. With `color_step` \
+        above 0 and the painting wired in, the painting's colour steps are edges too.";
     type Params = TrappedBallParams;
     fn ports(p: &mut Ports) {
         p.input::<Image>(
             "edges",
             "edge map (white = edge), e.g. edges.predict or edges.png",
+        )
+        .optional_input::<Image>(
+            "painting",
+            "the painting (linear RGB), whose colour steps `color_step` adds to the edges",
         )
         .output::<Regions>(
             "regions",
@@ -57,7 +63,22 @@ impl Node for TrappedBall {
     fn run(params: &TrappedBallParams, io: &mut Io<'_>) -> Result<(), NodeError> {
         let edges = io.input::<Image>("edges")?;
         let (w, h) = (edges.width(), edges.height());
-        let mask = edge_mask(edges, params.threshold);
+        let mut mask = edge_mask_hysteresis(edges, params.threshold, params.weak);
+        if params.color_step > 0.0 {
+            let Some(painting) = io.optional_input::<Image>("painting")? else {
+                return Err(NodeError::msg(
+                    "color_step needs the painting: wire it to the `painting` input",
+                ));
+            };
+            if (painting.width(), painting.height()) != (w, h) {
+                return Err(NodeError::msg(format!(
+                    "the edges are {w}x{h} but the painting is {}x{}",
+                    painting.width(),
+                    painting.height()
+                )));
+            }
+            mask = fuse_color_edges(&mask, painting, params.color_step);
+        }
         let labels = trapped_ball(&mask, w, h, params)?;
         io.set("preview", preview(&labels, &mask, w, h));
         io.set("regions", labels_to_regions(&labels, w as u32, h as u32));
@@ -75,7 +96,9 @@ impl Node for Merge {
         Adjacent regions are merged, most affine pair first, while a logistic affinity of \
         the pair (edge-net probability along the shared boundary, colour of bands on either \
         side, texture, texture flow, shape) is at least `threshold`; specks under \
-        `min_share` of the image join their most affine neighbour. Then regions a logistic \
+        `min_share` of the image join their most affine neighbour; no pair is merged by \
+        affinity across a boundary that runs along the painting's thin colour steps \
+        (`color_step`, `step_share`). Then regions a logistic \
         background model rates as paper or canvas are dropped (label 0: no stroke). Region k \
         of the output is stroke id k + 1.";
     type Params = MergeParams;
@@ -234,6 +257,27 @@ mod tests {
         assert_eq!(set.strokes[0].id, 1);
         assert!(set.strokes[0].alpha_at(2, 2) > 0.99);
         assert!(env.files().is_empty());
+
+        // `color_step` without the painting is an error that says what to wire.
+        let kind = r.get("segment.trapped_ball").unwrap();
+        let mut tb_in = BTreeMap::new();
+        tb_in.insert(
+            "edges",
+            AnyValue::new(Image::from_vec(w, h, 1, vec![0.0; w * h]).unwrap()),
+        );
+        let stepped = TrappedBallParams {
+            color_step: 0.02,
+            ..TrappedBallParams::default()
+        };
+        let mut io = Io::new("tb", &tb_in, &kind.outputs, &env);
+        let e = TrappedBall::run(&stepped, &mut io).unwrap_err();
+        assert!(e.message().contains("painting"), "{e}");
+        // With it, the red/blue step parts an empty edge map in two.
+        tb_in.insert("painting", inputs["painting"].clone());
+        let mut io = Io::new("tb", &tb_in, &kind.outputs, &env);
+        TrappedBall::run(&stepped, &mut io).unwrap();
+        let out = io.into_outputs();
+        assert_eq!(out["regions"].downcast_ref::<Regions>().unwrap().regions.len(), 2);
 
         // A painting of another size is an error, not a panic.
         let mut inputs2 = BTreeMap::new();

@@ -64,6 +64,21 @@ pub struct TrappedBallParams {
     /// each other), so that stroke parts too thin for the ball join their stroke instead of
     /// becoming regions of their own.
     pub grow: u32,
+    /// Colour steps of the painting as edges too (beyond the thesis; 0 = off, the thesis's
+    /// segmentation of the edge map alone). With the painting wired to the node's `painting`
+    /// input, a pixel whose two neighbours on either side (left and right, or above and
+    /// below) differ by more than this in some sRGB channel (values in [0, 1]: 0.02 ≈ 5
+    /// levels of 255) is an edge as well (`fuse_color_edges`). Neighbouring strokes of
+    /// near paints (a narrow palette ramp) meet at a colour step the edge net often misses.
+    #[schemars(range(min = 0, max = 1))]
+    pub color_step: f32,
+    /// Hysteresis on the edge map (beyond the thesis; 0 = off): pixels above this weaker
+    /// level that are 8-connected, through such pixels, to a pixel above `threshold` are
+    /// edges too (as Canny's edge linking), so a boundary the net marks faintly between two
+    /// strong stretches closes. Used by the node (`edge_mask_hysteresis`) when below
+    /// `threshold`.
+    #[schemars(range(min = 0, max = 1))]
+    pub weak: f32,
 }
 
 impl Default for TrappedBallParams {
@@ -73,8 +88,100 @@ impl Default for TrappedBallParams {
             radii: vec![2, 1],
             min_area: 16,
             grow: u32::MAX,
+            color_step: 0.0,
+            weak: 0.0,
         }
     }
+}
+
+/// [`edge_mask`] with hysteresis: the pixels above `threshold`, and the pixels above `weak`
+/// 8-connected to them through pixels above `weak`. `weak` of 0 or less, at or above
+/// `threshold`, or NaN gives the plain mask.
+#[must_use]
+pub fn edge_mask_hysteresis(edges: &Image, threshold: f32, weak: f32) -> Vec<bool> {
+    let strong = edge_mask(edges, threshold);
+    if !(weak > 0.0 && weak < threshold) {
+        return strong;
+    }
+    let candidate = edge_mask(edges, weak);
+    let (w, h) = (edges.width(), edges.height());
+    let mut out = strong.clone();
+    let mut stack: Vec<usize> = (0..w * h).filter(|&i| strong[i]).collect();
+    while let Some(i) = stack.pop() {
+        let (x, y) = ((i % w) as isize, (i / w) as isize);
+        for dy in -1..=1isize {
+            for dx in -1..=1isize {
+                let (qx, qy) = (x + dx, y + dy);
+                if qx < 0 || qy < 0 || qx as usize >= w || qy as usize >= h {
+                    continue;
+                }
+                let j = qy as usize * w + qx as usize;
+                if candidate[j] && !out[j] {
+                    out[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The edge mask with the painting's colour steps added: pixel `(x, y)` becomes an edge when
+/// `max_c |C(x+1, y) − C(x−1, y)|` or `max_c |C(x, y+1) − C(x, y−1)|` (sRGB-encoded
+/// channels in [0, 1]; at the frame the pixel itself stands in for the missing neighbour)
+/// is above `step`. A sharp step between two paints is marked two pixels wide, as the edge
+/// net marks edges; a soft (anti-aliased) one over two or three pixels still reaches the
+/// full difference. `step <= 0` (or NaN) returns the mask unchanged. A grey painting is
+/// compared in its one channel.
+///
+/// # Panics
+/// When `mask` does not have the painting's pixel count.
+#[must_use]
+pub fn fuse_color_edges(mask: &[bool], painting: &Image, step: f32) -> Vec<bool> {
+    let (w, h) = (painting.width(), painting.height());
+    assert_eq!(mask.len(), w * h, "mask and painting sizes differ");
+    if !(step > 0.0) {
+        return mask.to_vec();
+    }
+    let c = painting.channels();
+    let enc: Vec<f32> = painting
+        .as_slice()
+        .chunks_exact(c)
+        .flat_map(|p| {
+            (0..3).map(move |j| {
+                let v = if c >= 3 { p[j] } else { p[0] };
+                relievo_nodes_image::srgb::oetf(if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) })
+            })
+        })
+        .collect();
+    let differ = |a: usize, b: usize| {
+        (0..3).any(|j| (enc[3 * a + j] - enc[3 * b + j]).abs() > step)
+    };
+    let step_at: Vec<bool> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let (l, r) = (if x > 0 { i - 1 } else { i }, if x + 1 < w { i + 1 } else { i });
+            let (u, d) = (if y > 0 { i - w } else { i }, if y + 1 < h { i + w } else { i });
+            differ(l, r) || differ(u, d)
+        })
+        .collect();
+    // Only thin steps are boundaries: in the (2·THIN_RADIUS + 1)² window around a step
+    // pixel at most THIN_SHARE of the pixels are steps. A line two pixels wide fills 2/7 of
+    // a 7×7 window, a junction about 2/5; brush texture (bristle streaks, dry brush, paint
+    // blended over another colour) steps everywhere and fills most of it.
+    const THIN_RADIUS: usize = 3;
+    const THIN_SHARE: f32 = 0.5;
+    let ones: Vec<f32> = step_at.iter().map(|&s| f32::from(u8::from(s))).collect();
+    let mut counts = vec![0.0f32; w * h];
+    crate::guided::box_sum(&ones, w, h, THIN_RADIUS, &mut counts);
+    let window = |i: usize| {
+        let (x, y) = (i % w, i / w);
+        let span = |v: usize, n: usize| (v + THIN_RADIUS).min(n - 1) - v.saturating_sub(THIN_RADIUS) + 1;
+        (span(x, w) * span(y, h)) as f32
+    };
+    (0..w * h)
+        .map(|i| mask[i] || (step_at[i] && counts[i] <= THIN_SHARE * window(i)))
+        .collect()
 }
 
 /// The edge mask of an edge-map image: `value > threshold`, where the value is channel 0 of
@@ -406,6 +513,69 @@ pub fn regions_to_labels(regions: &Regions) -> Result<Vec<u32>, SegmentError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two flat paints 5 levels of 255 apart (sRGB), left and right of x = 12.
+    fn near_paints(w: usize, h: usize) -> Image {
+        let lin = |v: f32| relievo_nodes_image::srgb::eotf(v / 255.0);
+        Image::from_vec(
+            w,
+            h,
+            3,
+            (0..w * h)
+                .flat_map(|i| {
+                    let v = if i % w < 12 { 120.0 } else { 125.0 };
+                    [lin(v), lin(v - 20.0), lin(v - 30.0)]
+                })
+                .collect(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_small_colour_step_becomes_an_edge_two_pixels_wide() {
+        let (w, h) = (24, 8);
+        let painting = near_paints(w, h);
+        let none = vec![false; w * h];
+        let fused = fuse_color_edges(&none, &painting, 0.01);
+        for y in 0..h {
+            let row: Vec<usize> = (0..w).filter(|&x| fused[y * w + x]).collect();
+            assert_eq!(row, [11, 12], "row {y}");
+        }
+        // A step above the difference, or 0 (off), leaves the mask as it is.
+        assert_eq!(fuse_color_edges(&none, &painting, 0.03), none);
+        let mut one = none.clone();
+        one[5] = true;
+        assert_eq!(fuse_color_edges(&one, &painting, 0.0), one);
+        // Trapped ball then parts the two paints, which the empty edge map could not.
+        let tb = TrappedBallParams::default();
+        assert_eq!(assert_partition(&trapped_ball(&none, w, h, &tb).unwrap()), 1);
+        let labels = trapped_ball(&fused, w, h, &tb).unwrap();
+        assert_eq!(assert_partition(&labels), 2);
+        assert_ne!(labels[3 * w + 2], labels[3 * w + 20]);
+    }
+
+    #[test]
+    fn hysteresis_links_weak_edges_to_strong_ones_only() {
+        // Row 2: strong at x = 0, weak along x = 1..10; row 6: weak only.
+        let (w, h) = (12, 9);
+        let v: Vec<f32> = (0..w * h)
+            .map(|i| match (i % w, i / w) {
+                (0, 2) => 0.9,
+                (1..=10, 2) | (1..=10, 6) => 0.3,
+                _ => 0.0,
+            })
+            .collect();
+        let edges = Image::from_vec(w, h, 1, v).unwrap();
+        let plain = edge_mask(&edges, 0.5);
+        assert_eq!(plain.iter().filter(|&&e| e).count(), 1);
+        let linked = edge_mask_hysteresis(&edges, 0.5, 0.2);
+        assert!((0..=10).all(|x| linked[2 * w + x]));
+        assert!((0..w).all(|x| !linked[6 * w + x]));
+        // weak at or above threshold: the plain mask.
+        assert_eq!(edge_mask_hysteresis(&edges, 0.5, 0.5), plain);
+        // weak 0: off.
+        assert_eq!(edge_mask_hysteresis(&edges, 0.5, 0.0), plain);
+    }
 
     fn assert_partition(labels: &[u32]) -> usize {
         assert!(labels.iter().all(|&l| l != 0), "unassigned pixels");
