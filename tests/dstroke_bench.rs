@@ -18,11 +18,8 @@ const FLOORS: [(&str, f64, f64); 4] = [
         MEASURED[0].0 - 0.04,
         MEASURED[0].1 - 0.05,
     ),
-    (
-        "calligraphy_one_ink",
-        MEASURED[1].0 - 0.04,
-        MEASURED[1].1 - 0.05,
-    ),
+    // F1: the floor before the colour steps (0.854 measured - 0.05) is kept, never lowered.
+    ("calligraphy_one_ink", MEASURED[1].0 - 0.04, 0.804),
     (
         "painted_distinct",
         MEASURED[2].0 - 0.04,
@@ -36,14 +33,16 @@ const FLOORS: [(&str, f64, f64); 4] = [
 ];
 
 /// What `relievo bench-strokes --count 2 --graph graphs/dstroke.ron` printed (mIoU, F1@0.5),
-/// in the order of `FLOORS`, on the FORMAT 3 sets (strokes blended in sRGB values). On the
-/// FORMAT 2 sets (linear-light blend) the same graph measured 0.848/0.829, 0.798/0.788,
-/// 0.443/0.409, 0.241/0.183; the sets changed, not the graph.
+/// in the order of `FLOORS`, on the FORMAT 3 sets (strokes blended in sRGB values), with the
+/// painting's colour steps in trapped ball and the merge gate along them (`color_step`).
+/// Before them the same samples measured 0.850/0.828, 0.819/0.854, 0.398/0.345,
+/// 0.156/0.109; on the FORMAT 2 sets (linear-light blend) 0.848/0.829, 0.798/0.788,
+/// 0.443/0.409, 0.241/0.183.
 const MEASURED: [(f64, f64); 4] = [
-    (0.850, 0.828),
-    (0.819, 0.854),
-    (0.398, 0.345),
-    (0.156, 0.109),
+    (0.852, 0.828),
+    (0.821, 0.841),
+    (0.423, 0.355),
+    (0.297, 0.192),
 ];
 
 #[test]

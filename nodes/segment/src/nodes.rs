@@ -35,7 +35,8 @@ fn preview(labels: &[u32], edge: &[bool], w: usize, h: usize) -> Image {
 pub struct TrappedBall;
 impl Node for TrappedBall {
     const KIND: &'static str = "segment.trapped_ball";
-    const VERSION: u32 = 1;
+    // 2: the painting's colour steps (`color_step`, `weak`).
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Hard stroke regions from an edge map by trapped-ball segmentation \
         (thesis 5.3, Zhang et al. 2009).\n\
         For each radius, the free pixels are eroded by the ball (exact distance transform), \
@@ -90,7 +91,8 @@ impl Node for TrappedBall {
 pub struct Merge;
 impl Node for Merge {
     const KIND: &'static str = "segment.merge";
-    const VERSION: u32 = 1;
+    // 2: no merging along the painting's colour steps (`color_step`, `step_share`, `contrast`).
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Strokes kept whole: trapped-ball regions merged on their \
         adjacency graph, and the background removed (DStroke beyond the thesis).\n\
         Adjacent regions are merged, most affine pair first, while a logistic affinity of \

@@ -126,12 +126,14 @@ pub fn edge_mask_hysteresis(edges: &Image, threshold: f32, weak: f32) -> Vec<boo
     out
 }
 
-/// The edge mask with the painting's colour steps added: pixel `(x, y)` becomes an edge when
-/// `max_c |C(x+1, y) − C(x−1, y)|` or `max_c |C(x, y+1) − C(x, y−1)|` (sRGB-encoded
-/// channels in [0, 1]; at the frame the pixel itself stands in for the missing neighbour)
-/// is above `step`. A sharp step between two paints is marked two pixels wide, as the edge
-/// net marks edges; a soft (anti-aliased) one over two or three pixels still reaches the
-/// full difference. `step <= 0` (or NaN) returns the mask unchanged. A grey painting is
+/// The edge mask with the painting's thin colour steps added: pixel `(x, y)` becomes an edge
+/// when `max_c |C(x+1, y) − C(x−1, y)|` or `max_c |C(x, y+1) − C(x, y−1)|` (sRGB-encoded
+/// channels in [0, 1]; neighbours clamped at the frame) is above `step`, and the steps
+/// around it are thin: at most half of a window of radius `3 s` are steps, `s` one pixel
+/// per 256 of the painting's longer side (brush texture steps everywhere, a boundary along
+/// a line). A sharp step between two paints is marked two pixels wide, as the edge net
+/// marks edges; a soft (anti-aliased) one over two or three pixels still reaches the full
+/// difference. `step <= 0` (or NaN) returns the mask unchanged. A grey painting is
 /// compared in its one channel.
 ///
 /// # Panics
@@ -160,23 +162,31 @@ pub fn fuse_color_edges(mask: &[bool], painting: &Image, step: f32) -> Vec<bool>
     let step_at: Vec<bool> = (0..w * h)
         .map(|i| {
             let (x, y) = (i % w, i / w);
-            let (l, r) = (if x > 0 { i - 1 } else { i }, if x + 1 < w { i + 1 } else { i });
-            let (u, d) = (if y > 0 { i - w } else { i }, if y + 1 < h { i + w } else { i });
+            let (l, r) = (y * w + x.saturating_sub(1), y * w + (x + 1).min(w - 1));
+            let (u, d) = (y.saturating_sub(1) * w + x, (y + 1).min(h - 1) * w + x);
             differ(l, r) || differ(u, d)
         })
         .collect();
+    // The texture test's window scales with the painting (radius 3 at 256 px, 6 at 512):
+    // brush texture is as fine as the painting is large. The step itself is between
+    // neighbouring pixels at any size (a paint boundary is as sharp at 512 as at 256 px; with
+    // neighbours two pixels apart at 512 px the similar-palette paintings lost a third of
+    // their score).
+    let rs = ((w.max(h) as f32 / 256.0).round() as usize).max(1);
     // Only thin steps are boundaries: in the (2·THIN_RADIUS + 1)² window around a step
-    // pixel at most THIN_SHARE of the pixels are steps. A line two pixels wide fills 2/7 of
-    // a 7×7 window, a junction about 2/5; brush texture (bristle streaks, dry brush, paint
-    // blended over another colour) steps everywhere and fills most of it.
+    // pixel (radius in pixels at 256 px, scaled) at most THIN_SHARE of the pixels
+    // are steps. A line two pixels wide fills 2/7 of a 7×7 window, a junction about 2/5;
+    // brush texture (bristle streaks, dry brush, paint blended over another colour) steps
+    // everywhere and fills most of it.
     const THIN_RADIUS: usize = 3;
     const THIN_SHARE: f32 = 0.5;
+    let radius = THIN_RADIUS * rs;
     let ones: Vec<f32> = step_at.iter().map(|&s| f32::from(u8::from(s))).collect();
     let mut counts = vec![0.0f32; w * h];
-    crate::guided::box_sum(&ones, w, h, THIN_RADIUS, &mut counts);
+    crate::guided::box_sum(&ones, w, h, radius, &mut counts);
     let window = |i: usize| {
         let (x, y) = (i % w, i / w);
-        let span = |v: usize, n: usize| (v + THIN_RADIUS).min(n - 1) - v.saturating_sub(THIN_RADIUS) + 1;
+        let span = |v: usize, n: usize| (v + radius).min(n - 1) - v.saturating_sub(radius) + 1;
         (span(x, w) * span(y, h)) as f32
     };
     (0..w * h)
