@@ -94,7 +94,7 @@ fn main() {
             }
         };
         let mask = if source == "thin" {
-            one_sided_boundaries(&truth.labels, w, h)
+            relievo_nodes_segment::one_sided_boundaries(&truth.labels, w, h)
         } else {
             edge_mask(&edges, threshold)
         };
@@ -155,17 +155,6 @@ fn main() {
         ceil_miou / n,
         ceil_f1 / n
     );
-}
-
-/// The thinnest exact edge map: a pixel is an edge when its label differs from its right or
-/// lower neighbour's, so each boundary is marked on one side only, one pixel wide.
-fn one_sided_boundaries(labels: &[u32], w: usize, h: usize) -> Vec<bool> {
-    (0..w * h)
-        .map(|i| {
-            let (x, y) = (i % w, i / w);
-            (x + 1 < w && labels[i + 1] != labels[i]) || (y + 1 < h && labels[i + w] != labels[i])
-        })
-        .collect()
 }
 
 /// `(visible area, best IoU)` of every true stroke with a visible pixel.

@@ -1455,7 +1455,11 @@ mod tests {
             ..MergeParams::default()
         };
         let count = |img: &Image, p: &MergeParams| {
-            *merge_regions(img, &edges, &labels, p).unwrap().iter().max().unwrap()
+            *merge_regions(img, &edges, &labels, p)
+                .unwrap()
+                .iter()
+                .max()
+                .unwrap()
         };
         assert_eq!(count(&flat_pair, &p), 1);
         let gated = MergeParams {

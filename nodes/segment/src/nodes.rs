@@ -5,8 +5,8 @@
 use crate::merge::{MergeParams, merge_regions};
 use crate::soft::{SoftParams, soft_segment};
 use crate::trapped_ball::{
-    TrappedBallParams, edge_mask_hysteresis, fuse_color_edges, labels_to_regions, regions_to_labels,
-    trapped_ball,
+    TrappedBallParams, edge_mask_hysteresis, fuse_color_edges, labels_to_regions,
+    regions_to_labels, trapped_ball,
 };
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_strokeset::Regions;
@@ -279,7 +279,14 @@ mod tests {
         let mut io = Io::new("tb", &tb_in, &kind.outputs, &env);
         TrappedBall::run(&stepped, &mut io).unwrap();
         let out = io.into_outputs();
-        assert_eq!(out["regions"].downcast_ref::<Regions>().unwrap().regions.len(), 2);
+        assert_eq!(
+            out["regions"]
+                .downcast_ref::<Regions>()
+                .unwrap()
+                .regions
+                .len(),
+            2
+        );
 
         // A painting of another size is an error, not a panic.
         let mut inputs2 = BTreeMap::new();

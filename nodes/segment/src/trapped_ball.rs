@@ -156,9 +156,8 @@ pub fn fuse_color_edges(mask: &[bool], painting: &Image, step: f32) -> Vec<bool>
             })
         })
         .collect();
-    let differ = |a: usize, b: usize| {
-        (0..3).any(|j| (enc[3 * a + j] - enc[3 * b + j]).abs() > step)
-    };
+    let differ =
+        |a: usize, b: usize| (0..3).any(|j| (enc[3 * a + j] - enc[3 * b + j]).abs() > step);
     let step_at: Vec<bool> = (0..w * h)
         .map(|i| {
             let (x, y) = (i % w, i / w);
@@ -210,6 +209,23 @@ pub fn edge_mask(edges: &Image, threshold: f32) -> Vec<bool> {
                 p[0]
             };
             v > threshold
+        })
+        .collect()
+}
+
+/// The thinnest exact edge map of a label map: a pixel is an edge when its label differs from
+/// its right or lower neighbour's, so each boundary is marked on one side only, one pixel
+/// wide (true strokes' boundaries in place of an edge net's, for ceilings).
+///
+/// # Panics
+/// When `labels` does not hold `width · height` values.
+#[must_use]
+pub fn one_sided_boundaries(labels: &[u32], w: usize, h: usize) -> Vec<bool> {
+    assert_eq!(labels.len(), w * h, "labels are not {w}x{h}");
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            (x + 1 < w && labels[i + 1] != labels[i]) || (y + 1 < h && labels[i + w] != labels[i])
         })
         .collect()
 }
@@ -558,7 +574,10 @@ mod tests {
         assert_eq!(fuse_color_edges(&one, &painting, 0.0), one);
         // Trapped ball then parts the two paints, which the empty edge map could not.
         let tb = TrappedBallParams::default();
-        assert_eq!(assert_partition(&trapped_ball(&none, w, h, &tb).unwrap()), 1);
+        assert_eq!(
+            assert_partition(&trapped_ball(&none, w, h, &tb).unwrap()),
+            1
+        );
         let labels = trapped_ball(&fused, w, h, &tb).unwrap();
         assert_eq!(assert_partition(&labels), 2);
         assert_ne!(labels[3 * w + 2], labels[3 * w + 20]);
