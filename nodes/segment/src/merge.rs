@@ -713,10 +713,13 @@ impl Rag {
                     .flatten()
                 {
                     let (a, b) = (labels[i], labels[j]);
-                    if a != b && a != 0 && b != 0 && (step[i] || step[j]) {
-                        if let Some(l) = self.links.get_mut(&key(a, b)) {
-                            l.steps += 1.0;
-                        }
+                    if a != b
+                        && a != 0
+                        && b != 0
+                        && (step[i] || step[j])
+                        && let Some(l) = self.links.get_mut(&key(a, b))
+                    {
+                        l.steps += 1.0;
                     }
                 }
             }

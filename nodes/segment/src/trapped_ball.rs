@@ -100,7 +100,7 @@ impl Default for TrappedBallParams {
 #[must_use]
 pub fn edge_mask_hysteresis(edges: &Image, threshold: f32, weak: f32) -> Vec<bool> {
     let strong = edge_mask(edges, threshold);
-    if !(weak > 0.0 && weak < threshold) {
+    if weak.is_nan() || weak <= 0.0 || weak >= threshold {
         return strong;
     }
     let candidate = edge_mask(edges, weak);
@@ -142,7 +142,7 @@ pub fn edge_mask_hysteresis(edges: &Image, threshold: f32, weak: f32) -> Vec<boo
 pub fn fuse_color_edges(mask: &[bool], painting: &Image, step: f32) -> Vec<bool> {
     let (w, h) = (painting.width(), painting.height());
     assert_eq!(mask.len(), w * h, "mask and painting sizes differ");
-    if !(step > 0.0) {
+    if step.is_nan() || step <= 0.0 {
         return mask.to_vec();
     }
     let c = painting.channels();
