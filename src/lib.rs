@@ -6,7 +6,6 @@
 
 pub mod bench_strokes;
 pub mod cli;
-pub mod eval;
 mod render;
 pub mod runs;
 pub mod sweep;
@@ -17,6 +16,7 @@ pub mod train_merge;
 pub use relievo_exec as exec;
 pub use relievo_graph as graph;
 pub use relievo_node as node;
+pub use relievo_nodes_metrics::eval;
 pub use relievo_store as store;
 pub use relievo_watch as watch;
 

@@ -74,74 +74,27 @@ pub struct TrainArgs {
     pub quiet: bool,
 }
 
-/// Edge quality on held-out samples: pixel precision/recall/F-score of the thresholded edge
-/// probability (> 0.5), a predicted (true) edge pixel counting as correct when a true
-/// (predicted) edge pixel is the same pixel or one of its 4 neighbours.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
-pub struct EdgeScore {
-    /// Precision.
-    pub precision: f64,
-    /// Recall.
-    pub recall: f64,
-    /// F-score.
-    pub f_score: f64,
-}
-
-fn near(mask: &[bool], w: usize, h: usize, x: usize, y: usize) -> bool {
-    let i = y * w + x;
-    mask[i]
-        || (x > 0 && mask[i - 1])
-        || (x + 1 < w && mask[i + 1])
-        || (y > 0 && mask[i - w])
-        || (y + 1 < h && mask[i + w])
-}
+/// Edge quality on held-out samples: [`relievo_nodes_metrics::edges`] (the `metrics.edges`
+/// node's score) pooled over the samples, edges where the probability exceeds 0.5.
+pub use relievo_nodes_metrics::EdgeScore;
 
 /// The [`EdgeScore`] of `net` on `pairs`.
 ///
 /// # Errors
 /// When inference fails.
 pub fn edge_score(net: &EdgeNet, pairs: &[Pair]) -> Result<EdgeScore, String> {
-    let (mut tp_p, mut n_p, mut tp_r, mut n_t) = (0u64, 0u64, 0u64, 0u64);
+    let mut counts = relievo_nodes_metrics::EdgeCounts::default();
     for p in pairs {
         let (w, h) = (p.width, p.height);
-        let srgb = interleaved(p);
-        let prob = net.predict(&srgb, w, h).map_err(|e| e.to_string())?;
+        let prob = net
+            .predict(&interleaved(p), w, h)
+            .map_err(|e| e.to_string())?;
         let pred: Vec<bool> = prob.iter().map(|&v| v > 0.5).collect();
-        let truth: &[bool] = &p.edges;
-        for y in 0..h {
-            for x in 0..w {
-                let i = y * w + x;
-                if pred[i] {
-                    n_p += 1;
-                    tp_p += u64::from(near(truth, w, h, x, y));
-                }
-                if truth[i] {
-                    n_t += 1;
-                    tp_r += u64::from(near(&pred, w, h, x, y));
-                }
-            }
-        }
+        counts
+            .add(&pred, &p.edges, w, h)
+            .map_err(|e| e.to_string())?;
     }
-    let precision = if n_p == 0 {
-        0.0
-    } else {
-        tp_p as f64 / n_p as f64
-    };
-    let recall = if n_t == 0 {
-        0.0
-    } else {
-        tp_r as f64 / n_t as f64
-    };
-    let f_score = if precision + recall == 0.0 {
-        0.0
-    } else {
-        2.0 * precision * recall / (precision + recall)
-    };
-    Ok(EdgeScore {
-        precision,
-        recall,
-        f_score,
-    })
+    Ok(counts.score())
 }
 
 /// Loads the true stroke sets of the validation folders, in [`load_pairs`]' order (`None` for

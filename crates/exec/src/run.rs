@@ -325,19 +325,78 @@ pub fn execute(
         swept: Mutex::new(HashSet::new()),
     };
     let (jobs, _) = effective_jobs(opts.jobs);
+    let wanted = wanted_nodes(graph, &opts.targets);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("relievo-worker-{i}"))
+        .build();
+    let pool = match pool {
+        Ok(p) => p,
+        Err(e) => {
+            let why = format!("cannot start worker threads: {e}");
+            return RunReport {
+                nodes: (0..n)
+                    .map(|i| simple_report(graph, i, Status::Failed(why.clone())))
+                    .collect(),
+                wall: started.elapsed(),
+                corrupt_discarded: 0,
+                record_path: None,
+                record_error: None,
+            };
+        }
+    };
+    let reports = schedule(&run, &pool, jobs, &wanted);
 
-    // Which nodes to evaluate.
-    let mut wanted = vec![opts.targets.is_empty(); n];
-    let mut stack: Vec<usize> = opts.targets.clone();
+    let nodes: Vec<NodeReport> = reports
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.unwrap_or_else(|| simple_report(graph, i, Status::Skipped("scheduler".into())))
+        })
+        .collect();
+    let mut report = RunReport {
+        nodes,
+        wall: started.elapsed(),
+        corrupt_discarded: store.corrupt_discarded() - corrupt_before,
+        record_path: None,
+        record_error: None,
+    };
+    if let Some(dir) = &opts.runs_dir {
+        match write_record(dir, graph, opts, jobs, started_unix, &report) {
+            Ok(p) => report.record_path = Some(p),
+            Err(e) => report.record_error = Some(e),
+        }
+    }
+    report
+}
+
+/// The nodes to evaluate: every node without targets, else the targets and what they need.
+fn wanted_nodes(graph: &Graph, targets: &[usize]) -> Vec<bool> {
+    let mut wanted = vec![targets.is_empty(); graph.nodes.len()];
+    let mut stack: Vec<usize> = targets.to_vec();
     while let Some(i) = stack.pop() {
         if !wanted[i] {
             wanted[i] = true;
             stack.extend(graph.nodes[i].inputs.iter().map(|e| e.from));
         }
     }
+    wanted
+}
 
+/// The scheduler: hands each wanted node whose inputs are done to one of `jobs` worker
+/// threads (each running its node inside `pool`), in graph order, and skips the descendants
+/// of a node that fails. Returns each node's report (`None`: never reached).
+fn schedule(
+    run: &Run<'_>,
+    pool: &rayon::ThreadPool,
+    jobs: usize,
+    wanted: &[bool],
+) -> Vec<Option<NodeReport>> {
+    let (graph, reporter) = (run.graph, run.reporter);
+    let n = graph.nodes.len();
     let mut reports: Vec<Option<NodeReport>> = (0..n).map(|_| None).collect();
     let dependents = graph.dependents();
+    // How many distinct producers each node still waits for.
     let mut waiting: Vec<usize> = graph
         .nodes
         .iter()
@@ -348,46 +407,12 @@ pub fn execute(
             s.len()
         })
         .collect();
-
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .thread_name(|i| format!("relievo-worker-{i}"))
-        .build();
-    let pool = match pool {
-        Ok(p) => p,
-        Err(e) => {
-            return RunReport {
-                nodes: graph
-                    .nodes
-                    .iter()
-                    .enumerate()
-                    .map(|(i, nd)| NodeReport {
-                        index: i,
-                        id: nd.id.clone(),
-                        kind: nd.kind.kind,
-                        key: None,
-                        status: Status::Failed(format!("cannot start worker threads: {e}")),
-                        wall: Duration::ZERO,
-                        outputs: BTreeMap::new(),
-                        restored: 0,
-                    })
-                    .collect(),
-                wall: started.elapsed(),
-                corrupt_discarded: 0,
-                record_path: None,
-                record_error: None,
-            };
-        }
-    };
-
     let (work_tx, work_rx) = crossbeam_channel::unbounded::<usize>();
     let (done_tx, done_rx) = crossbeam_channel::unbounded::<NodeReport>();
     std::thread::scope(|scope| {
         for _ in 0..jobs.min(n.max(1)) {
             let work_rx = work_rx.clone();
             let done_tx = done_tx.clone();
-            let run = &run;
-            let pool = &pool;
             scope.spawn(move || {
                 for i in work_rx {
                     let r = pool.install(|| run.evaluate(i));
@@ -451,28 +476,7 @@ pub fn execute(
         }
         drop(work_tx);
     });
-
-    let nodes: Vec<NodeReport> = reports
-        .into_iter()
-        .enumerate()
-        .map(|(i, r)| {
-            r.unwrap_or_else(|| simple_report(graph, i, Status::Skipped("scheduler".into())))
-        })
-        .collect();
-    let mut report = RunReport {
-        nodes,
-        wall: started.elapsed(),
-        corrupt_discarded: store.corrupt_discarded() - corrupt_before,
-        record_path: None,
-        record_error: None,
-    };
-    if let Some(dir) = &opts.runs_dir {
-        match write_record(dir, graph, opts, jobs, started_unix, &report) {
-            Ok(p) => report.record_path = Some(p),
-            Err(e) => report.record_error = Some(e),
-        }
-    }
-    report
+    reports
 }
 
 fn simple_report(graph: &Graph, i: usize, status: Status) -> NodeReport {

@@ -193,6 +193,68 @@ pub fn load_str(
             return Err(cx.errors);
         }
     };
+    let Some((description, entries)) = parse_graph(&mut cx, &root) else {
+        return Err(cx.errors);
+    };
+    let override_nodes = cx.parse_overrides(overrides, &entries, src.len());
+    let (pending, ids, writes) = node_pass(&mut cx, &entries, registry, &override_nodes);
+    check_override_nodes(&mut cx, overrides, &ids);
+    let node_ids: Vec<&str> = pending.iter().map(|p| p.id.as_str()).collect();
+    check_writes(&mut cx, &writes, &node_ids, base_dir);
+    let (edges, edge_spans) = edge_pass(&mut cx, &pending, &ids);
+    cycle_pass(&mut cx, &pending, &edges, &edge_spans);
+
+    if !cx.errors.is_empty() {
+        cx.errors
+            .sort_by_key(|e| (e.file != cx.label, e.line, e.col));
+        return Err(cx.errors);
+    }
+
+    let order = topo_order(&edges);
+    let nodes = pending
+        .into_iter()
+        .zip(edges)
+        .map(|(p, inputs)| GraphNode {
+            line: relievo_ron::line_col(src, p.id_span.start).0,
+            id: p.id,
+            kind: p.kind.expect("no errors: kind known"),
+            params: p.params.expect("no errors: params parsed"),
+            inputs,
+        })
+        .collect();
+    Ok(Graph {
+        file: PathBuf::from(label),
+        base_dir: base_dir.to_path_buf(),
+        source_hash,
+        description,
+        nodes,
+        order,
+    })
+}
+
+/// A node of pass 1: its id, kind and parameters, and its inputs as written.
+struct Pending<'a> {
+    id: String,
+    id_span: Span,
+    kind: Option<Arc<NodeKind>>,
+    params: Option<ParsedParams>,
+    inputs: Vec<(Ident, &'a RonNode)>,
+}
+
+/// (node index, what it writes, where the path is written), for the collision check.
+type Writes = Vec<(usize, OutputPath, Span)>;
+
+/// The node entries of a graph: (id, span of the id, the node's body).
+type Entries<'a> = Vec<(String, Span, &'a RonNode)>;
+
+/// Each node's edges, and the span of each edge (producer, consumer) in the graph text.
+type Edges = (Vec<Vec<Edge>>, HashMap<(usize, usize), Span>);
+
+/// The `Graph(…)` around the nodes: its description and the node entries (id, id span, body).
+fn parse_graph<'a>(
+    cx: &mut Cx,
+    root: &'a RonNode,
+) -> Option<(Option<String>, Entries<'a>)> {
     match &root.value {
         RonValue::Struct { name: Some(n), .. } | RonValue::Named { name: n, .. }
             if n.name == "Graph" => {}
@@ -203,7 +265,7 @@ pub fn load_str(
                 format!("a graph file holds `Graph(…)`, not `{}(…)`", n.name),
                 Some("write `Graph(nodes: { … })`".into()),
             );
-            return Err(cx.errors);
+            return None;
         }
         other => {
             cx.error(
@@ -212,12 +274,10 @@ pub fn load_str(
                 format!("a graph file holds `Graph(…)`, found {}", other.describe()),
                 Some("write `Graph(nodes: { … })`".into()),
             );
-            return Err(cx.errors);
+            return None;
         }
     }
-    let Some(top) = cx.expect_struct(&root, "the graph", None) else {
-        return Err(cx.errors);
-    };
+    let top = cx.expect_struct(root, "the graph", None)?;
     let mut description = None;
     let mut nodes_value = None;
     for (k, v) in &top {
@@ -237,7 +297,7 @@ pub fn load_str(
             "the graph has no `nodes`",
             Some("add `nodes: { \"id\": (kind: \"…\"), … }`".into()),
         );
-        return Err(cx.errors);
+        return None;
     };
     let entries: Vec<(String, Span, &RonNode)> = match &nodes_value.value {
         RonValue::Map(m) => m
@@ -269,25 +329,24 @@ pub fn load_str(
                 ),
                 None,
             );
-            return Err(cx.errors);
+            return None;
         }
     };
+    Some((description, entries))
+}
 
-    // Pass 1: ids, kinds, parameters.
-    struct Pending<'a> {
-        id: String,
-        id_span: Span,
-        kind: Option<Arc<NodeKind>>,
-        params: Option<ParsedParams>,
-        inputs: Vec<(Ident, &'a RonNode)>,
-    }
+/// Pass 1: ids, kinds and parameters (with the `--set` overrides merged in) of every node.
+fn node_pass<'a>(
+    cx: &mut Cx,
+    entries: &[(String, Span, &'a RonNode)],
+    registry: &Registry,
+    override_nodes: &HashMap<String, Vec<(Ident, RonNode)>>,
+) -> (Vec<Pending<'a>>, HashMap<String, usize>, Writes) {
     let mut ids: HashMap<String, usize> = HashMap::new();
     let mut pending: Vec<Pending<'_>> = Vec::new();
-    // (node index, what it writes, where the path is written) for the collision check.
-    let mut writes: Vec<(usize, OutputPath, Span)> = Vec::new();
-    let override_nodes = cx.parse_overrides(overrides, &entries, src.len());
+    let mut writes: Writes = Vec::new();
 
-    for (id, id_span, body) in &entries {
+    for (id, id_span, body) in entries {
         if !valid_id(id) {
             cx.error(
                 *id_span,
@@ -419,6 +478,11 @@ pub fn load_str(
         p.kind = Some(kind.clone());
         pending.push(p);
     }
+    (pending, ids, writes)
+}
+
+/// `--set` overrides naming a node the graph does not have.
+fn check_override_nodes(cx: &mut Cx, overrides: &[Override], ids: &HashMap<String, usize>) {
     for o in overrides {
         if !ids.contains_key(&o.node) {
             let names: Vec<&str> = ids.keys().map(String::as_str).collect();
@@ -435,11 +499,15 @@ pub fn load_str(
             });
         }
     }
+}
 
-    let node_ids: Vec<&str> = pending.iter().map(|p| p.id.as_str()).collect();
-    check_writes(&mut cx, &writes, &node_ids, base_dir);
-
-    // Pass 2: inputs, types.
+/// Pass 2: every input's reference resolved to an edge, types checked, required inputs
+/// connected. Returns each node's edges (in the kind's port order) and each edge's span.
+fn edge_pass(
+    cx: &mut Cx,
+    pending: &[Pending<'_>],
+    ids: &HashMap<String, usize>,
+) -> Edges {
     let mut edges: Vec<Vec<Edge>> = vec![Vec::new(); pending.len()];
     let mut edge_spans: HashMap<(usize, usize), Span> = HashMap::new();
     let id_list: Vec<&str> = pending.iter().map(|p| p.id.as_str()).collect();
@@ -556,8 +624,16 @@ pub fn load_str(
         // Keep inputs in declaration order.
         edges[i].sort_by_key(|e| kind.inputs.iter().position(|s| s.name == e.port));
     }
+    (edges, edge_spans)
+}
 
-    // Cycles.
+/// Cycles: one error per strongly connected component, at the edge that closes it.
+fn cycle_pass(
+    cx: &mut Cx,
+    pending: &[Pending<'_>],
+    edges: &[Vec<Edge>],
+    edge_spans: &HashMap<(usize, usize), Span>,
+) {
     let mut dag: DiGraph<usize, ()> = DiGraph::new();
     let idx: Vec<NodeIndex> = (0..pending.len()).map(|i| dag.add_node(i)).collect();
     for (i, es) in edges.iter().enumerate() {
@@ -572,7 +648,7 @@ pub fn load_str(
         }
         let mut members: Vec<usize> = scc.iter().map(|n| dag[*n]).collect();
         members.sort_unstable();
-        let cycle = find_cycle(&edges, &members);
+        let cycle = find_cycle(edges, &members);
         let names: Vec<&str> = cycle.iter().map(|&i| pending[i].id.as_str()).collect();
         let last = *cycle.last().expect("non-empty cycle");
         let first = cycle[0];
@@ -587,33 +663,6 @@ pub fn load_str(
             Some("a graph must be acyclic; break the cycle by removing one of these inputs".into()),
         );
     }
-
-    if !cx.errors.is_empty() {
-        cx.errors
-            .sort_by_key(|e| (e.file != cx.label, e.line, e.col));
-        return Err(cx.errors);
-    }
-
-    let order = topo_order(&edges);
-    let nodes = pending
-        .into_iter()
-        .zip(edges)
-        .map(|(p, inputs)| GraphNode {
-            line: relievo_ron::line_col(src, p.id_span.start).0,
-            id: p.id,
-            kind: p.kind.expect("no errors: kind known"),
-            params: p.params.expect("no errors: params parsed"),
-            inputs,
-        })
-        .collect();
-    Ok(Graph {
-        file: PathBuf::from(label),
-        base_dir: base_dir.to_path_buf(),
-        source_hash,
-        description,
-        nodes,
-        order,
-    })
 }
 
 /// `base/path` with `.` and `..` folded lexically, for comparing output paths.

@@ -1,6 +1,6 @@
 //! What a running node sees: its inputs, its outputs, and the engine's services.
 
-use crate::registry::PortSpec;
+use crate::ports::PortSpec;
 use relievo_value::{AnyValue, Value};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -54,6 +54,22 @@ impl<E: std::error::Error> From<E> for NodeError {
             src = s.source();
         }
         NodeError { message }
+    }
+}
+
+/// Adds context to an error on its way into a [`NodeError`]:
+/// `encode_png(&img, &opts).context("swatch PNG")?` reads `swatch PNG: <the error>`.
+pub trait Context<T> {
+    /// The error converted into a [`NodeError`] and prefixed with `ctx`.
+    ///
+    /// # Errors
+    /// When `self` is an error.
+    fn context(self, ctx: impl fmt::Display) -> Result<T, NodeError>;
+}
+
+impl<T, E: Into<NodeError>> Context<T> for Result<T, E> {
+    fn context(self, ctx: impl fmt::Display) -> Result<T, NodeError> {
+        self.map_err(|e| e.into().context(ctx))
     }
 }
 
@@ -172,7 +188,7 @@ impl<'a> Io<'a> {
     ///
     /// # Errors
     /// When the port is not connected or holds another type (the graph checker prevents both).
-    pub fn input<T: Value>(&self, port: &str) -> Result<&T, NodeError> {
+    pub fn input<T: Value>(&self, port: &str) -> Result<&'a T, NodeError> {
         self.optional_input(port)?
             .ok_or_else(|| NodeError::msg(format!("input `{port}` is not connected")))
     }
@@ -181,7 +197,7 @@ impl<'a> Io<'a> {
     ///
     /// # Errors
     /// When the port holds another type.
-    pub fn optional_input<T: Value>(&self, port: &str) -> Result<Option<&T>, NodeError> {
+    pub fn optional_input<T: Value>(&self, port: &str) -> Result<Option<&'a T>, NodeError> {
         match self.inputs.get(port) {
             None => Ok(None),
             Some(v) => v.downcast_ref::<T>().map(Some).ok_or_else(|| {

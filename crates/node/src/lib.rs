@@ -42,15 +42,17 @@
 mod io;
 mod memory;
 mod params;
+mod ports;
 mod registry;
 mod validate;
 
 pub use validate::check_params;
 
-pub use io::{Io, NodeEnv, NodeError, Progress, ProgressSink};
+pub use io::{Context, Io, NodeEnv, NodeError, Progress, ProgressSink};
 pub use memory::MemoryEnv;
 pub use params::{ParamError, ParamSpec, ParsedParams, did_you_mean, json_to_ron};
-pub use registry::{NodeKind, OutputPath, PortSpec, Ports, Registry};
+pub use ports::{PortSpec, Ports};
+pub use registry::{NodeKind, OutputPath, Registry};
 pub use relievo_value::{AnyValue, Value, ValueType};
 
 /// Parameters of a node: a serde struct with defaults for every field.

@@ -1,64 +1,11 @@
 //! Type-erased node kinds and the registry of all of them.
 
+use crate::Node;
 use crate::io::{Io, NodeError};
 use crate::params::{self, ParamError, ParamSpec, ParsedParams};
-use crate::{Node, Value};
-use relievo_value::ValueType;
+use crate::ports::{PortSpec, Ports};
 use std::collections::BTreeMap;
 use std::sync::Arc;
-
-/// A typed port of a node kind.
-#[derive(Clone, Debug)]
-pub struct PortSpec {
-    /// Port name.
-    pub name: &'static str,
-    /// Value type carried.
-    pub ty: ValueType,
-    /// What it is.
-    pub doc: &'static str,
-    /// For inputs: may be left unconnected.
-    pub optional: bool,
-}
-
-/// The ports a node kind declares, built in [`Node::ports`].
-#[derive(Default, Debug)]
-pub struct Ports {
-    pub(crate) inputs: Vec<PortSpec>,
-    pub(crate) outputs: Vec<PortSpec>,
-}
-
-impl Ports {
-    /// A required input carrying `T`.
-    pub fn input<T: Value>(&mut self, name: &'static str, doc: &'static str) -> &mut Self {
-        self.inputs.push(PortSpec {
-            name,
-            ty: ValueType::of::<T>(),
-            doc,
-            optional: false,
-        });
-        self
-    }
-    /// An optional input carrying `T`.
-    pub fn optional_input<T: Value>(&mut self, name: &'static str, doc: &'static str) -> &mut Self {
-        self.inputs.push(PortSpec {
-            name,
-            ty: ValueType::of::<T>(),
-            doc,
-            optional: true,
-        });
-        self
-    }
-    /// An output carrying `T`.
-    pub fn output<T: Value>(&mut self, name: &'static str, doc: &'static str) -> &mut Self {
-        self.outputs.push(PortSpec {
-            name,
-            ty: ValueType::of::<T>(),
-            doc,
-            optional: false,
-        });
-        self
-    }
-}
 
 /// An output file or folder named by a node's parameters ([`NodeKind::output_paths`]).
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -4,6 +4,8 @@
 //! one stroke with a binary alpha; the cluster of the paper's colour is dropped, and so are
 //! tiny components. Node `baseline.kmeans_cc` ([`nodes`]).
 
+#![deny(missing_docs)]
+
 pub mod kmeans;
 pub mod nodes;
 

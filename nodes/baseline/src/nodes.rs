@@ -11,6 +11,21 @@ pub fn register(r: &mut Registry) {
     r.add::<KmeansCc>();
 }
 
+relievo_node::inputs! {
+    /// The inputs of `baseline.kmeans_cc`.
+    pub struct KmeansCcIn {
+        /// the painting
+        painting: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `baseline.kmeans_cc`.
+    pub struct KmeansCcOut {
+        /// one stroke per component, binary alpha
+        strokes: StrokeSet,
+    }
+}
+
 /// `baseline.kmeans_cc`.
 pub struct KmeansCc;
 impl Node for KmeansCc {
@@ -25,12 +40,15 @@ impl Node for KmeansCc {
         under `min_area` of the image (0.03 %).";
     type Params = KmeansCcParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("painting", "the painting")
-            .output::<StrokeSet>("strokes", "one stroke per component, binary alpha");
+        KmeansCcIn::declare(p);
+        KmeansCcOut::declare(p);
     }
     fn run(params: &KmeansCcParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let set = crate::kmeans_cc(io.input::<Image>("painting")?, params)?;
-        io.set("strokes", set);
+        let i = KmeansCcIn::read(io)?;
+        KmeansCcOut {
+            strokes: crate::kmeans_cc(i.painting, params)?,
+        }
+        .write(io);
         Ok(())
     }
 }

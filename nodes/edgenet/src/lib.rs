@@ -9,6 +9,8 @@
 //! - [`predict`]: inference on any image size;
 //! - [`nodes`]: the `edges.predict` node, which ships trained CPU weights.
 
+#![deny(missing_docs)]
+
 pub mod data;
 pub mod net;
 pub mod nodes;

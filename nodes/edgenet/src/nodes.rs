@@ -61,6 +61,23 @@ pub struct PredictParams {
     pub weights: String,
 }
 
+relievo_node::inputs! {
+    /// The inputs of `edges.predict`.
+    pub struct PredictIn {
+        /// the painting, linear RGB (alpha, if any, is ignored)
+        painting: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `edges.predict`.
+    pub struct PredictOut {
+        /// 1 channel: stroke edge probability in [0, 1]
+        edges: Image,
+        /// 1 channel: white edges on black, for viewing
+        preview: Image,
+    }
+}
+
 /// `edges.predict`.
 pub struct Predict;
 impl Node for Predict {
@@ -72,12 +89,8 @@ impl Node for Predict {
         pixel, cropped back to the painting's size. Feed it to `segment.trapped_ball`.";
     type Params = PredictParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>(
-            "painting",
-            "the painting, linear RGB (alpha, if any, is ignored)",
-        )
-        .output::<Image>("edges", "1 channel: stroke edge probability in [0, 1]")
-        .output::<Image>("preview", "1 channel: white edges on black, for viewing");
+        PredictIn::declare(p);
+        PredictOut::declare(p);
     }
     fn reads(params: &PredictParams) -> Vec<String> {
         if params.weights.is_empty() {
@@ -87,7 +100,7 @@ impl Node for Predict {
         }
     }
     fn run(params: &PredictParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let painting = io.input::<Image>("painting")?;
+        let painting = PredictIn::read(io)?.painting;
         if painting.channels() < 3 {
             return Err(NodeError::msg(format!(
                 "edges.predict needs an RGB painting, got {} channel(s)",
@@ -107,12 +120,12 @@ impl Node for Predict {
         for px in src.chunks_exact(c) {
             srgb.extend(px[..3].iter().map(|&v| oetf(v.clamp(0.0, 1.0))));
         }
-        let edges = net
-            .predict(&srgb, w, h)
-            .map_err(|e| NodeError::msg(e.to_string()))?;
-        let edges = Image::from_vec(w, h, 1, edges).map_err(|e| NodeError::msg(e.to_string()))?;
-        io.set("preview", edges.clone());
-        io.set("edges", edges);
+        let edges = Image::from_vec(w, h, 1, net.predict(&srgb, w, h)?)?;
+        PredictOut {
+            preview: edges.clone(),
+            edges,
+        }
+        .write(io);
         Ok(())
     }
 }

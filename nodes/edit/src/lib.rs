@@ -17,6 +17,8 @@
 //! Colours are composited **sRGB-encoded** in `[0, 1]`, as the layer decomposition does
 //! (`relievo_nodes_layers::composite`). The graph nodes are in [`nodes`].
 
+#![deny(missing_docs)]
+
 pub mod animate;
 pub mod composite;
 pub mod insert;

@@ -8,7 +8,7 @@ use crate::animate::{
 use crate::insert::{Placement, insert_object};
 use crate::recolor::{Recolor as RecolorEdit, recolor_layers, recolor_strokes};
 use crate::select::{Selector, select};
-use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_node::{Context, Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_image::io::{EncodeOptions, encode_png};
 use relievo_nodes_layers::LayerStack;
 use relievo_nodes_mesh::Mesh;
@@ -48,6 +48,27 @@ impl Default for RecolorParams {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `edit.recolor`.
+    pub struct RecolorIn {
+        /// the strokes (and their painting) to edit
+        strokes: StrokeSet,
+        /// the LStroke layers the strokes came from
+        layers: Option<LayerStack>,
+        /// for `select: Mask`: where strokes are selected
+        mask: Option<Image>,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `edit.recolor`.
+    pub struct RecolorOut {
+        /// the edited painting (linear RGB)
+        painting: Image,
+        /// the strokes with their new colours and painting
+        strokes: StrokeSet,
+    }
+}
+
 /// `edit.recolor`.
 pub struct Recolor;
 impl Node for Recolor {
@@ -61,26 +82,26 @@ impl Node for Recolor {
         and the stroke set carrying it and the new colours.";
     type Params = RecolorParams;
     fn ports(p: &mut Ports) {
-        p.input::<StrokeSet>("strokes", "the strokes (and their painting) to edit")
-            .optional_input::<LayerStack>("layers", "the LStroke layers the strokes came from")
-            .optional_input::<Image>("mask", "for `select: Mask`: where strokes are selected")
-            .output::<Image>("painting", "the edited painting (linear RGB)")
-            .output::<StrokeSet>("strokes", "the strokes with their new colours and painting");
+        RecolorIn::declare(p);
+        RecolorOut::declare(p);
     }
     fn run(params: &RecolorParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let set = io.input::<StrokeSet>("strokes")?;
-        let mask = io.optional_input::<Image>("mask")?;
-        let picked = select(set, &params.select, mask)?;
+        let i = RecolorIn::read(io)?;
+        let set = i.strokes;
+        let picked = select(set, &params.select, i.mask)?;
         let edits = [RecolorEdit {
             strokes: picked,
             color: params.color,
         }];
-        let e = match io.optional_input::<LayerStack>("layers")? {
+        let e = match i.layers {
             Some(l) => recolor_layers(set, l, &edits, params.keep_residual)?,
             None => recolor_strokes(set, &edits, params.keep_residual)?,
         };
-        io.set("painting", e.painting);
-        io.set("strokes", e.strokes);
+        RecolorOut {
+            painting: e.painting,
+            strokes: e.strokes,
+        }
+        .write(io);
         Ok(())
     }
 }
@@ -128,6 +149,25 @@ impl Default for InsertParams {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `edit.insert`.
+    pub struct InsertIn {
+        /// the strokes (and their painting)
+        strokes: StrokeSet,
+        /// the object, RGBA (image.load with channels: Rgba)
+        object: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `edit.insert`.
+    pub struct InsertOut {
+        /// the painting with the object (linear RGB)
+        painting: Image,
+        /// the strokes with the object among them
+        strokes: StrokeSet,
+    }
+}
+
 /// `edit.insert`.
 pub struct Insert;
 impl Node for Insert {
@@ -141,23 +181,18 @@ impl Node for Insert {
         at that order (its mean colour, its alpha), for `relief.compose`.";
     type Params = InsertParams;
     fn ports(p: &mut Ports) {
-        p.input::<StrokeSet>("strokes", "the strokes (and their painting)")
-            .input::<Image>(
-                "object",
-                "the object, RGBA (image.load with channels: Rgba)",
-            )
-            .output::<Image>("painting", "the painting with the object (linear RGB)")
-            .output::<StrokeSet>("strokes", "the strokes with the object among them");
+        InsertIn::declare(p);
+        InsertOut::declare(p);
     }
     fn run(params: &InsertParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let set = io.input::<StrokeSet>("strokes")?;
-        let object = io.input::<Image>("object")?;
+        let InsertIn {
+            strokes: set,
+            object,
+        } = InsertIn::read(io)?;
         let order = match &params.below {
             Below::Top => set.strokes.len(),
             Below::Order(n) => *n as usize,
-            Below::Under(sel) => {
-                select(set, sel, None).map_err(|e| NodeError::msg(format!("below: Under: {e}")))?[0]
-            }
+            Below::Under(sel) => select(set, sel, None).context("below: Under")?[0],
             &Below::Layer(l) => set
                 .strokes
                 .iter()
@@ -174,8 +209,11 @@ impl Node for Insert {
             scale: params.scale,
         };
         let ins = insert_object(set, object, at, order)?;
-        io.set("painting", ins.painting);
-        io.set("strokes", ins.strokes);
+        InsertOut {
+            painting: ins.painting,
+            strokes: ins.strokes,
+        }
+        .write(io);
         Ok(())
     }
 }
@@ -251,6 +289,25 @@ impl Default for AnimateParams {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `edit.animate`.
+    pub struct AnimateIn {
+        /// the relief mesh (mesh.build) of these strokes
+        mesh: Mesh,
+        /// the strokes the mesh was built from
+        strokes: StrokeSet,
+        /// for `select: Mask`: where strokes are selected
+        mask: Option<Image>,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `edit.animate`.
+    pub struct AnimateOut {
+        /// four frames side by side (linear RGB)
+        sheet: Image,
+    }
+}
+
 /// `edit.animate`.
 pub struct Animate;
 impl Node for Animate {
@@ -265,22 +322,18 @@ impl Node for Animate {
         of PNGs). Outputs the frames at 0, 1/4, 1/2 and 3/4 of the period side by side.";
     type Params = AnimateParams;
     fn ports(p: &mut Ports) {
-        p.input::<Mesh>("mesh", "the relief mesh (mesh.build) of these strokes")
-            .input::<StrokeSet>("strokes", "the strokes the mesh was built from")
-            .optional_input::<Image>("mask", "for `select: Mask`: where strokes are selected")
-            .output::<Image>("sheet", "four frames side by side (linear RGB)");
+        AnimateIn::declare(p);
+        AnimateOut::declare(p);
     }
     fn run(params: &AnimateParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        if params.glb.is_empty() {
-            return Err(NodeError::msg("edit.animate needs `glb`"));
-        }
-        let mesh = io.input::<Mesh>("mesh")?;
-        let set = io.input::<StrokeSet>("strokes")?;
-        let mask = io.optional_input::<Image>("mask")?;
+        let AnimateIn {
+            mesh,
+            strokes: set,
+            mask,
+        } = AnimateIn::read(io)?;
         let mut specs = Vec::with_capacity(params.motions.len());
         for (k, m) in params.motions.iter().enumerate() {
-            let strokes = select(set, &m.select, mask)
-                .map_err(|e| NodeError::msg(format!("motions[{k}]: {e}")))?;
+            let strokes = select(set, &m.select, mask).context(format_args!("motions[{k}]"))?;
             specs.push(MotionSpec {
                 strokes,
                 motion: m.motion.clone(),
@@ -323,7 +376,10 @@ impl Node for Animate {
             }
             io.write_folder(&io.resolve(&params.frames_dir), &files)?;
         }
-        io.set("sheet", contact_sheet(&frames));
+        AnimateOut {
+            sheet: contact_sheet(&frames),
+        }
+        .write(io);
         Ok(())
     }
 }

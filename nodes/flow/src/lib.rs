@@ -36,6 +36,8 @@
 //! Bad input (NaN or infinite samples, inconsistent flow fields, parameters out of range)
 //! gives a [`FlowError`], never a panic. 1×1 images are fine (no gradient, no lines).
 
+#![deny(missing_docs)]
+
 pub mod etf;
 pub mod fdog;
 pub mod nodes;

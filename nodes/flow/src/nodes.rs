@@ -13,6 +13,23 @@ pub fn register(r: &mut Registry) {
     r.add::<Etf>().add::<CoherentLines>();
 }
 
+relievo_node::inputs! {
+    /// The inputs of `flow.etf`.
+    pub struct EtfIn {
+        /// a colour or grey image (linear light)
+        image: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `flow.etf`.
+    pub struct EtfOut {
+        /// unit edge tangents (zero where there is no gradient) and normalised gradient magnitude
+        flow: FlowField,
+        /// LIC picture of the flow, 1 channel
+        preview: Image,
+    }
+}
+
 /// `flow.etf`.
 pub struct Etf;
 impl Node for Etf {
@@ -24,18 +41,36 @@ impl Node for Etf {
         Colour input is reduced to luminance. The preview is a line integral convolution.";
     type Params = EtfParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("image", "a colour or grey image (linear light)")
-            .output::<FlowField>(
-                "flow",
-                "unit edge tangents (zero where there is no gradient) and normalised gradient magnitude",
-            )
-            .output::<Image>("preview", "LIC picture of the flow, 1 channel");
+        EtfIn::declare(p);
+        EtfOut::declare(p);
     }
     fn run(params: &EtfParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let flow = edge_tangent_flow(io.input::<Image>("image")?, params)?;
-        io.set("preview", flow_preview(&flow));
-        io.set("flow", flow);
+        let flow = edge_tangent_flow(EtfIn::read(io)?.image, params)?;
+        EtfOut {
+            preview: flow_preview(&flow),
+            flow,
+        }
+        .write(io);
         Ok(())
+    }
+}
+
+relievo_node::inputs! {
+    /// The inputs of `flow.coherent_lines`.
+    pub struct CoherentLinesIn {
+        /// the image the flow was computed from
+        image: Image,
+        /// its edge tangent flow (flow.etf)
+        flow: FlowField,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `flow.coherent_lines`.
+    pub struct CoherentLinesOut {
+        /// 1 channel: 1.0 on line pixels, 0.0 elsewhere
+        lines: Image,
+        /// 1 channel: black lines on white
+        preview: Image,
     }
 }
 
@@ -50,17 +85,17 @@ impl Node for CoherentLines {
         `lines` is 1.0 on lines and 0.0 elsewhere; `preview` is black lines on white.";
     type Params = FdogParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("image", "the image the flow was computed from")
-            .input::<FlowField>("flow", "its edge tangent flow (flow.etf)")
-            .output::<Image>("lines", "1 channel: 1.0 on line pixels, 0.0 elsewhere")
-            .output::<Image>("preview", "1 channel: black lines on white");
+        CoherentLinesIn::declare(p);
+        CoherentLinesOut::declare(p);
     }
     fn run(params: &FdogParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let image = io.input::<Image>("image")?;
-        let flow = io.input::<FlowField>("flow")?;
-        let lines = coherent_lines(image, flow, params)?;
-        io.set("preview", lines_preview(&lines));
-        io.set("lines", lines);
+        let i = CoherentLinesIn::read(io)?;
+        let lines = coherent_lines(i.image, i.flow, params)?;
+        CoherentLinesOut {
+            preview: lines_preview(&lines),
+            lines,
+        }
+        .write(io);
         Ok(())
     }
 }

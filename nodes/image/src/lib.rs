@@ -18,6 +18,8 @@
 //!
 //! Bad input files give errors, never panics.
 
+#![deny(missing_docs)]
+
 pub mod gradient;
 pub mod gray;
 pub mod io;

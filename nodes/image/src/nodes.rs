@@ -50,6 +50,14 @@ impl Default for LoadParams {
     }
 }
 
+relievo_node::outputs! {
+    /// The outputs of `image.load`.
+    pub struct LoadOut {
+        /// the image, linear light, straight alpha
+        image: Image,
+    }
+}
+
 /// `image.load`.
 pub struct Load;
 impl Node for Load {
@@ -60,7 +68,7 @@ impl Node for Load {
         alpha is kept straight. The cache key covers the file's content, not its mtime.";
     type Params = LoadParams;
     fn ports(p: &mut Ports) {
-        p.output::<Image>("image", "the image, linear light, straight alpha");
+        LoadOut::declare(p);
     }
     fn reads(params: &LoadParams) -> Vec<String> {
         if params.path.is_empty() {
@@ -70,9 +78,6 @@ impl Node for Load {
         }
     }
     fn run(params: &LoadParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        if params.path.is_empty() {
-            return Err(NodeError::msg("image.load needs `path`"));
-        }
         let opts = DecodeOptions {
             linearize: params.linearize,
             channels: match params.channels {
@@ -83,8 +88,10 @@ impl Node for Load {
             },
             ..DecodeOptions::default()
         };
-        let img = io::load(&io.resolve(&params.path), &opts)?;
-        io.set("image", img);
+        LoadOut {
+            image: io::load(&io.resolve(&params.path), &opts)?,
+        }
+        .write(io);
         Ok(())
     }
 }
@@ -123,6 +130,14 @@ impl Default for SaveParams {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `image.save`.
+    pub struct SaveIn {
+        /// the image to save
+        image: Image,
+    }
+}
+
 /// `image.save`.
 pub struct Save;
 impl Node for Save {
@@ -133,12 +148,9 @@ impl Node for Save {
         rename). Re-runs when the file on disk no longer holds what it wrote.";
     type Params = SaveParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("image", "the image to save");
+        SaveIn::declare(p);
     }
     fn run(params: &SaveParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        if params.path.is_empty() {
-            return Err(NodeError::msg("image.save needs `path`"));
-        }
         let bit_depth = match params.bit_depth {
             8 => BitDepth::Eight,
             16 => BitDepth::Sixteen,
@@ -152,9 +164,8 @@ impl Node for Save {
             SaveTransfer::Srgb => Transfer::Srgb,
             SaveTransfer::Linear => Transfer::Linear,
         };
-        let img = io.input::<Image>("image")?;
         let bytes = io::encode_png(
-            img,
+            SaveIn::read(io)?.image,
             &EncodeOptions {
                 bit_depth,
                 transfer,
@@ -201,6 +212,21 @@ pub struct ResizeParams {
     pub filter: ResizeFilter,
 }
 
+relievo_node::inputs! {
+    /// The inputs of `image.resize`.
+    pub struct ImageIn {
+        /// the image
+        image: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `image.resize`.
+    pub struct ResizeOut {
+        /// the resized image
+        image: Image,
+    }
+}
+
 /// `image.resize`.
 pub struct Resize;
 impl Node for Resize {
@@ -210,11 +236,11 @@ impl Node for Resize {
         Alpha is premultiplied while filtering, so transparent pixels do not darken edges.";
     type Params = ResizeParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("image", "the image")
-            .output::<Image>("image", "the resized image");
+        ImageIn::declare(p);
+        ResizeOut::declare(p);
     }
     fn run(params: &ResizeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let img = io.input::<Image>("image")?;
+        let img = ImageIn::read(io)?.image;
         let (w, h) = target_size(params, img.width(), img.height())?;
         let asked = asked_for(params);
         check_pixels(&asked, w as u64, h as u64)?;
@@ -236,8 +262,10 @@ impl Node for Resize {
             ResizeFilter::Gaussian => Filter::Gaussian,
             ResizeFilter::Lanczos3 => Filter::Lanczos3,
         };
-        let out = resize::resize(img, w, h, filter)?;
-        io.set("image", out);
+        ResizeOut {
+            image: resize::resize(img, w, h, filter)?,
+        }
+        .write(io);
         Ok(())
     }
 }
@@ -299,6 +327,21 @@ fn target_size(p: &ResizeParams, w: usize, h: usize) -> Result<(usize, usize), N
     })
 }
 
+relievo_node::inputs! {
+    /// The inputs of `image.gray`.
+    pub struct GrayIn {
+        /// a colour or grey image
+        image: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `image.gray`.
+    pub struct GrayOut {
+        /// one-channel luminance
+        image: Image,
+    }
+}
+
 /// `image.gray`.
 pub struct Gray;
 impl Node for Gray {
@@ -308,12 +351,14 @@ impl Node for Gray {
         Rec. 709 / sRGB primaries; grey input passes through; alpha is dropped.";
     type Params = NoParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("image", "a colour or grey image")
-            .output::<Image>("image", "one-channel luminance");
+        GrayIn::declare(p);
+        GrayOut::declare(p);
     }
     fn run(_: &NoParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let out = crate::gray::gray(io.input::<Image>("image")?);
-        io.set("image", out);
+        GrayOut {
+            image: crate::gray::gray(GrayIn::read(io)?.image),
+        }
+        .write(io);
         Ok(())
     }
 }

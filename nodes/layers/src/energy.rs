@@ -24,7 +24,7 @@
 //! `E = ω_p E_polynomial + ω_o E_opaque + ω_s E_spatial + ω_f E_flow + ω_e E_edge`; Eq. 4.3 is
 //! `ω = (375, 1, 10, 0, 0)`, Eq. 4.9 is `ω = (375, 1, 0, 10, 1)`.
 
-use crate::solve::SolveInput;
+use crate::input::SolveInput;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

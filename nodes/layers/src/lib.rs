@@ -12,6 +12,7 @@
 //! palette comes from the hull of the painting's sRGB colours and the reconstruction error is
 //! measured there (RMSE on the 0–255 scale in reports).
 
+#![deny(missing_docs)]
 // The solver loops index pixels and layers as the equations do.
 #![allow(clippy::needless_range_loop)]
 
@@ -20,10 +21,11 @@ pub mod composite;
 pub mod energy;
 pub mod grow;
 pub mod inpaint;
+pub mod input;
 pub mod lbfgs;
 pub mod nodes;
-pub mod nodes_grow;
 pub mod order;
+pub mod report;
 pub mod solve;
 pub mod stack;
 
@@ -36,7 +38,7 @@ pub use grow::{
 };
 pub use inpaint::{InpaintError, InpaintParams, InpaintReport, inpaint};
 pub use nodes::register;
-pub use nodes_grow::register_growth;
 pub use order::search_order;
+pub use report::{contact_sheet, table_4_1};
 pub use solve::{Init, LayersError, OrderChoice, SolveInput, SolveOutput, SolveParams, solve};
 pub use stack::LayerStack;

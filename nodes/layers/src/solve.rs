@@ -2,27 +2,11 @@
 
 use crate::composite::composite_pixel;
 use crate::energy::{EdgeForm, EdgeNorm, Energy, Weights};
+pub use crate::input::SolveInput;
 use crate::lbfgs;
 use relievo_node::MAX_PIXELS;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-
-/// What to decompose.
-#[derive(Clone, Copy, Debug)]
-pub struct SolveInput<'a> {
-    /// Width in pixels.
-    pub width: usize,
-    /// Height in pixels.
-    pub height: usize,
-    /// The painting, sRGB in `[0, 1]`, row-major.
-    pub image: &'a [[f32; 3]],
-    /// Layer colours in layer order, sRGB in `[0, 1]`; `palette[0]` is the opaque background.
-    pub palette: &'a [[f32; 3]],
-    /// Edge tangent flow per pixel (unit or zero vectors), for `E_flow`.
-    pub flow: Option<&'a [[f32; 2]]>,
-    /// Coherent-line pixels, for `E_edge`.
-    pub lines: Option<&'a [bool]>,
-}
 
 /// How to solve: the parameters of `layers.solve` (and, as `solve`, of `layers.grow_palette`).
 /// The defaults are thesis Eq. 4.9; Eq. 4.3 is `w_spatial: 10, w_flow: 0, w_edge: 0`

@@ -16,6 +16,8 @@
 //! The graph nodes (`mesh.build`, `mesh.save_obj`, `mesh.save_glb`, `mesh.save_stl`,
 //! `render.preview`) are in [`nodes`].
 
+#![deny(missing_docs)]
+
 pub mod glb;
 pub mod mesh;
 pub mod nodes;

@@ -64,6 +64,25 @@ impl Default for BuildParams {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `mesh.build`.
+    pub struct BuildIn {
+        /// heights (mm) and the owning stroke per pixel
+        relief: Relief,
+        /// the strokes the relief was made from
+        strokes: StrokeSet,
+        /// the painting at full resolution to texture from (default: the strokes' own)
+        painting: Option<Image>,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `mesh.build`.
+    pub struct BuildOut {
+        /// per-stroke textured meshes
+        mesh: Mesh,
+    }
+}
+
 /// `mesh.build`.
 pub struct Build;
 impl Node for Build {
@@ -77,18 +96,11 @@ impl Node for Build {
         front, at the full-resolution painting's size. Millimetres, y up.";
     type Params = BuildParams;
     fn ports(p: &mut Ports) {
-        p.input::<Relief>("relief", "heights (mm) and the owning stroke per pixel")
-            .input::<StrokeSet>("strokes", "the strokes the relief was made from")
-            .optional_input::<Image>(
-                "painting",
-                "the painting at full resolution to texture from (default: the strokes' own)",
-            )
-            .output::<Mesh>("mesh", "per-stroke textured meshes");
+        BuildIn::declare(p);
+        BuildOut::declare(p);
     }
     fn run(params: &BuildParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let relief = io.input::<Relief>("relief")?;
-        let strokes = io.input::<StrokeSet>("strokes")?;
-        let painting = io.optional_input::<Image>("painting")?;
+        let i = BuildIn::read(io)?;
         let opts = BuildOptions {
             step: params.step,
             texel_density: params.texel_density,
@@ -96,8 +108,10 @@ impl Node for Build {
             outline_eps: params.outline_eps,
             crease_deg: params.crease_deg,
         };
-        let mesh = build_mesh(relief, strokes, painting, &opts)?;
-        io.set("mesh", mesh);
+        BuildOut {
+            mesh: build_mesh(i.relief, i.strokes, i.painting, &opts)?,
+        }
+        .write(io);
         Ok(())
     }
 }
@@ -111,11 +125,12 @@ pub struct SavePathParams {
     pub path: String,
 }
 
-fn out_path(io: &Io<'_>, path: &str, kind: &str) -> Result<std::path::PathBuf, NodeError> {
-    if path.is_empty() {
-        return Err(NodeError::msg(format!("{kind} needs `path`")));
+relievo_node::inputs! {
+    /// The inputs of `mesh.save_obj` and `mesh.save_glb`.
+    pub struct SaveMeshIn {
+        /// the mesh to save
+        mesh: Mesh,
     }
-    Ok(io.resolve(path))
 }
 
 /// `mesh.save_obj`.
@@ -128,16 +143,16 @@ impl Node for SaveObj {
         V up).";
     type Params = SavePathParams;
     fn ports(p: &mut Ports) {
-        p.input::<Mesh>("mesh", "the mesh to save");
+        SaveMeshIn::declare(p);
     }
     fn run(params: &SavePathParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let path = out_path(io, &params.path, Self::KIND)?;
+        let path = io.resolve(&params.path);
         let stem = path
             .file_stem()
             .and_then(|s| s.to_str())
             .ok_or_else(|| NodeError::msg(format!("bad OBJ path {}", params.path)))?
             .to_owned();
-        let files = write_obj(io.input::<Mesh>("mesh")?, &stem)?;
+        let files = write_obj(SaveMeshIn::read(io)?.mesh, &stem)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         io.write_file(&path, files.obj.as_bytes())?;
         io.write_file(&dir.join(format!("{stem}.mtl")), files.mtl.as_bytes())?;
@@ -155,11 +170,11 @@ impl Node for SaveGlb {
         per stroke with normals, the atlas embedded as PNG, one opaque matte material.";
     type Params = SavePathParams;
     fn ports(p: &mut Ports) {
-        p.input::<Mesh>("mesh", "the mesh to save");
+        SaveMeshIn::declare(p);
     }
     fn run(params: &SavePathParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let path = out_path(io, &params.path, Self::KIND)?;
-        let glb = write_glb(io.input::<Mesh>("mesh")?)?;
+        let path = io.resolve(&params.path);
+        let glb = write_glb(SaveMeshIn::read(io)?.mesh)?;
         io.write_file(&path, &glb)
     }
 }
@@ -185,6 +200,14 @@ impl Default for SaveStlParams {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `mesh.save_stl`.
+    pub struct SaveStlIn {
+        /// the relief mesh (mesh.build) to print
+        mesh: Mesh,
+    }
+}
+
 /// `mesh.save_stl`.
 pub struct SaveStl;
 impl Node for SaveStl {
@@ -195,11 +218,11 @@ impl Node for SaveStl {
         you see), side walls, and a base plate `base_mm` thick.";
     type Params = SaveStlParams;
     fn ports(p: &mut Ports) {
-        p.input::<Mesh>("mesh", "the relief mesh (mesh.build) to print");
+        SaveStlIn::declare(p);
     }
     fn run(params: &SaveStlParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let path = out_path(io, &params.path, Self::KIND)?;
-        let stl = write_stl(io.input::<Mesh>("mesh")?, params.base_mm)?;
+        let path = io.resolve(&params.path);
+        let stl = write_stl(SaveStlIn::read(io)?.mesh, params.base_mm)?;
         io.write_file(&path, &stl)
     }
 }
@@ -259,6 +282,21 @@ impl Default for PreviewParams {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `render.preview`.
+    pub struct PreviewIn {
+        /// the textured relief mesh (mesh.build)
+        mesh: Mesh,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `render.preview`.
+    pub struct PreviewOut {
+        /// the three views side by side (linear RGB)
+        image: Image,
+    }
+}
+
 /// `render.preview`.
 pub struct Preview;
 impl Node for Preview {
@@ -270,11 +308,11 @@ impl Node for Preview {
         ambient; optionally a turntable as an animated PNG. CPU only.";
     type Params = PreviewParams;
     fn ports(p: &mut Ports) {
-        p.input::<Mesh>("mesh", "the textured relief mesh (mesh.build)")
-            .output::<Image>("image", "the three views side by side (linear RGB)");
+        PreviewIn::declare(p);
+        PreviewOut::declare(p);
     }
     fn run(params: &PreviewParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let mesh = io.input::<Mesh>("mesh")?;
+        let mesh = PreviewIn::read(io)?.mesh;
         let opts = PreviewOptions {
             size: params.size,
             angle_deg: params.angle_deg,
@@ -297,7 +335,7 @@ impl Node for Preview {
             let path = io.resolve(&params.turntable);
             io.write_file(&path, &apng)?;
         }
-        io.set("image", img);
+        PreviewOut { image: img }.write(io);
         Ok(())
     }
 }
@@ -354,8 +392,13 @@ mod tests {
         SaveObj::run(&p("m/relief.obj"), &mut io).unwrap();
         let mut io = Io::new("g", &minputs, &[], &env);
         SaveGlb::run(&p("relief.glb"), &mut io).unwrap();
-        let mut io = Io::new("g", &minputs, &[], &env);
-        assert!(SaveGlb::run(&p(""), &mut io).is_err());
+        // A save without a path is refused when the graph loads (the schema's `length`).
+        let e = r
+            .get("mesh.save_glb")
+            .unwrap()
+            .parse_params(None)
+            .unwrap_err();
+        assert!(e.message.contains("`path` is required"), "{}", e.message);
         let mut io = Io::new("s", &minputs, &[], &env);
         let stl = SaveStlParams {
             path: "relief.stl".into(),

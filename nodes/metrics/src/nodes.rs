@@ -1,13 +1,25 @@
-//! The graph node of this crate: a thin adapter over [`crate::evaluate`].
+//! The graph nodes of this crate: `metrics.strokes` and `metrics.edges`, thin adapters over
+//! [`crate::evaluate_with`] and [`crate::edges::edge_score`].
 
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
-use relievo_types::StrokeSet;
+use relievo_types::{Image, StrokeSet};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-/// Registers `metrics.strokes`.
+/// Registers `metrics.strokes` and `metrics.edges`.
 pub fn register(r: &mut Registry) {
-    r.add::<Strokes>();
+    r.add::<Strokes>().add::<Edges>();
+}
+
+/// The metrics as pretty JSON, also written (with a final newline) to `report` unless empty.
+fn report<T: Serialize>(io: &Io<'_>, metrics: &T, report: &str) -> Result<String, NodeError> {
+    let json = serde_json::to_string_pretty(metrics)?;
+    if !report.is_empty() {
+        let mut bytes = json.clone().into_bytes();
+        bytes.push(b'\n');
+        io.write_file(&io.resolve(report), &bytes)?;
+    }
+    Ok(json)
 }
 
 /// Parameters of `metrics.strokes`.
@@ -24,6 +36,23 @@ pub struct StrokesParams {
     pub regions: crate::Regions,
 }
 
+relievo_node::inputs! {
+    /// The inputs of `metrics.strokes`.
+    pub struct StrokesIn {
+        /// the predicted (extracted) strokes
+        pred: StrokeSet,
+        /// the true strokes, same size
+        truth: StrokeSet,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `metrics.strokes`.
+    pub struct StrokesOut {
+        /// the metrics as pretty-printed JSON
+        metrics: String,
+    }
+}
+
 /// `metrics.strokes`.
 pub struct Strokes;
 impl Node for Strokes {
@@ -38,21 +67,95 @@ impl Node for Strokes {
         need not agree. Output: the metrics as pretty JSON, also written to `report` when given.";
     type Params = StrokesParams;
     fn ports(p: &mut Ports) {
-        p.input::<StrokeSet>("pred", "the predicted (extracted) strokes")
-            .input::<StrokeSet>("truth", "the true strokes, same size")
-            .output::<String>("metrics", "the metrics as pretty-printed JSON");
+        StrokesIn::declare(p);
+        StrokesOut::declare(p);
     }
     fn run(params: &StrokesParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let pred = io.input::<StrokeSet>("pred")?;
-        let truth = io.input::<StrokeSet>("truth")?;
-        let m = crate::evaluate_with(pred, truth, params.regions)?;
-        let json = serde_json::to_string_pretty(&m).expect("metrics serialise");
-        if !params.report.is_empty() {
-            let mut bytes = json.clone().into_bytes();
-            bytes.push(b'\n');
-            io.write_file(&io.resolve(&params.report), &bytes)?;
+        let i = StrokesIn::read(io)?;
+        let m = crate::evaluate_with(i.pred, i.truth, params.regions)?;
+        let metrics = report(io, &m, &params.report)?;
+        StrokesOut { metrics }.write(io);
+        Ok(())
+    }
+}
+
+/// Parameters of `metrics.edges`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct EdgesParams {
+    /// A pixel of `pred` is an edge where its value exceeds this (edge probability).
+    #[schemars(range(min = 0, max = 1))]
+    pub threshold: f32,
+    /// Optional JSON report file, relative to the graph file; empty: write none.
+    #[schemars(extend("x-relievo-output" = "file"))]
+    pub report: String,
+}
+
+impl Default for EdgesParams {
+    fn default() -> Self {
+        EdgesParams {
+            threshold: 0.5,
+            report: String::new(),
         }
-        io.set("metrics", json);
+    }
+}
+
+relievo_node::inputs! {
+    /// The inputs of `metrics.edges`.
+    pub struct EdgesIn {
+        /// predicted edge probability (first channel), e.g. edges.predict's edges
+        pred: Image,
+        /// the true edge map (first channel, edges above 0.5), e.g. synth.paint's edges
+        truth: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `metrics.edges`.
+    pub struct EdgesOut {
+        /// precision, recall and F-score as pretty-printed JSON
+        metrics: String,
+    }
+}
+
+/// The first channel of `img`, row-major.
+fn first_channel(img: &Image) -> impl Iterator<Item = f32> + '_ {
+    img.as_slice()
+        .iter()
+        .step_by(img.channels().max(1))
+        .copied()
+}
+
+/// `metrics.edges`.
+pub struct Edges;
+impl Node for Edges {
+    const KIND: &'static str = "metrics.edges";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Scores a predicted edge map against the true one (DStroke's edge \
+        net, thesis 5.2).\n\
+        Pixel precision, recall and F-score of `pred` thresholded at `threshold`, with a \
+        one-pixel tolerance: a predicted (true) edge pixel is correct when a true (predicted) \
+        edge pixel is the same pixel or one of its 4 neighbours. Output: the scores as pretty \
+        JSON, also written to `report` when given.";
+    type Params = EdgesParams;
+    fn ports(p: &mut Ports) {
+        EdgesIn::declare(p);
+        EdgesOut::declare(p);
+    }
+    fn run(params: &EdgesParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+        let EdgesIn { pred, truth } = EdgesIn::read(io)?;
+        let (w, h) = (pred.width(), pred.height());
+        if (truth.width(), truth.height()) != (w, h) {
+            return Err(NodeError::msg(format!(
+                "the predicted edges are {w}x{h} but the true edges {}x{}",
+                truth.width(),
+                truth.height()
+            )));
+        }
+        let p: Vec<f32> = first_channel(pred).collect();
+        let t: Vec<bool> = first_channel(truth).map(|v| v > 0.5).collect();
+        let score = crate::edges::edge_score(&p, &t, w, h, params.threshold)?;
+        let metrics = report(io, &score, &params.report)?;
+        EdgesOut { metrics }.write(io);
         Ok(())
     }
 }
@@ -99,7 +202,7 @@ mod tests {
     fn node_outputs_json_and_writes_the_report() {
         let mut r = Registry::new();
         register(&mut r);
-        assert_eq!(r.names(), ["metrics.strokes"]);
+        assert_eq!(r.names(), ["metrics.edges", "metrics.strokes"]);
         let kind = r.get("metrics.strokes").unwrap();
         let tmp = tempfile::tempdir().unwrap();
         let env = Env(tmp.path().to_owned());
@@ -127,5 +230,44 @@ mod tests {
         let mut io = Io::new("m", &inputs, &kind.outputs, &env);
         let e = Strokes::run(&StrokesParams::default(), &mut io).unwrap_err();
         assert!(e.message().contains("3x1"), "{e}");
+    }
+
+    #[test]
+    fn edges_node_scores_a_shifted_edge_and_refuses_other_sizes() {
+        let mut r = Registry::new();
+        register(&mut r);
+        let kind = r.get("metrics.edges").unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let env = Env(tmp.path().to_owned());
+        let (w, h) = (6, 3);
+        let col = |c: usize| {
+            Image::from_vec(
+                w,
+                h,
+                1,
+                (0..w * h)
+                    .map(|i| f32::from(u8::from(i % w == c)))
+                    .collect(),
+            )
+            .unwrap()
+        };
+        let mut inputs = BTreeMap::new();
+        inputs.insert("pred", AnyValue::new(col(2)));
+        inputs.insert("truth", AnyValue::new(col(1)));
+        let params = EdgesParams {
+            report: "edges.json".into(),
+            ..EdgesParams::default()
+        };
+        let mut io = Io::new("e", &inputs, &kind.outputs, &env);
+        Edges::run(&params, &mut io).unwrap();
+        let out = io.into_outputs();
+        let v: serde_json::Value =
+            serde_json::from_str(out["metrics"].downcast_ref::<String>().unwrap()).unwrap();
+        assert_eq!(v["f_score"], 1.0);
+        assert!(tmp.path().join("edges.json").exists());
+        inputs.insert("truth", AnyValue::new(Image::filled(w + 1, h, 1, 0.0)));
+        let mut io = Io::new("e", &inputs, &kind.outputs, &env);
+        let e = Edges::run(&EdgesParams::default(), &mut io).unwrap_err();
+        assert!(e.message().contains("7x3"), "{e}");
     }
 }

@@ -52,6 +52,18 @@ pub enum MetricsError {
         #[source]
         source: StrokeSetError,
     },
+    /// Edge maps ([`crate::edges`]) that do not hold one value per pixel of their size.
+    #[error("{what} of {got} pixels for a {width}x{height} image")]
+    EdgeSize {
+        /// Which map (`"predicted edges"`, `"true edges"`).
+        what: &'static str,
+        /// Its pixel count.
+        got: usize,
+        /// The image width.
+        width: usize,
+        /// The image height.
+        height: usize,
+    },
 }
 
 /// The stroke extraction metrics of a predicted set against a true one (see [`evaluate`] for

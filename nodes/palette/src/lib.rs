@@ -26,6 +26,8 @@
 //! The geometry is in sRGB-encoded space; [`Palette::colors`] gives the colours sRGB-encoded
 //! in layer order (background first), [`Palette::linear`] in linear light.
 
+#![deny(missing_docs)]
+
 mod colors;
 mod flat;
 mod geom;

@@ -1,7 +1,7 @@
 //! The graph node of this crate: `palette.hull`, a thin adapter over [`crate::hull_palette`].
 
 use crate::{HullParams, Palette, hull_palette};
-use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_node::{Context, Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_image::io::{EncodeOptions, encode_png};
 use relievo_types::Image;
 
@@ -11,6 +11,23 @@ pub const SWATCH_PX: usize = 32;
 /// Registers `palette.hull`.
 pub fn register(r: &mut Registry) {
     r.add::<PaletteHull>();
+}
+
+relievo_node::inputs! {
+    /// The inputs of `palette.hull`.
+    pub struct PaletteHullIn {
+        /// the painting (linear light; alpha 0 pixels are ignored)
+        image: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `palette.hull`.
+    pub struct PaletteHullOut {
+        /// palette colours (sRGB and linear) and layer order
+        palette: Palette,
+        /// the colours in layer order, for people to look at
+        swatch: Image,
+    }
 }
 
 /// `palette.hull`.
@@ -29,30 +46,21 @@ impl Node for PaletteHull {
         order, background on the left (also written as a PNG to `swatch_png` when set).";
     type Params = HullParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>(
-            "image",
-            "the painting (linear light; alpha 0 pixels are ignored)",
-        )
-        .output::<Palette>(
-            "palette",
-            "palette colours (sRGB and linear) and layer order",
-        )
-        .output::<Image>(
-            "swatch",
-            "the colours in layer order, for people to look at",
-        );
+        PaletteHullIn::declare(p);
+        PaletteHullOut::declare(p);
     }
     fn run(params: &HullParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let img = io.input::<Image>("image")?;
-        let palette = hull_palette(img, params)?;
+        let palette = hull_palette(PaletteHullIn::read(io)?.image, params)?;
         let sw = swatch(&palette);
         if !params.swatch_png.is_empty() {
-            let bytes = encode_png(&sw, &EncodeOptions::default())
-                .map_err(|e| NodeError::msg(format!("swatch PNG: {e}")))?;
+            let bytes = encode_png(&sw, &EncodeOptions::default()).context("swatch PNG")?;
             io.write_file(&io.resolve(&params.swatch_png), &bytes)?;
         }
-        io.set("palette", palette);
-        io.set("swatch", sw);
+        PaletteHullOut {
+            palette,
+            swatch: sw,
+        }
+        .write(io);
         Ok(())
     }
 }

@@ -7,6 +7,8 @@
 //!   al. 2017; see [`cues`]).
 //! - [`compose()`]: the stroke surfaces stacked into one relief in mm.
 
+#![deny(missing_docs)]
+
 mod cholesky;
 mod compose;
 pub mod cues;
@@ -28,5 +30,3 @@ pub mod nodes;
 pub use nodes::register;
 #[cfg(test)]
 mod tests;
-#[cfg(test)]
-mod tests_cues;

@@ -5,7 +5,7 @@ use crate::{
     ComposeParams, Cues, DisplacementParams, InflateParams, compose, displacement, inflation,
     inflation_with_cues,
 };
-use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_node::{Context, Io, Node, NodeError, Ports, Registry};
 use relievo_types::{Image, Relief, StrokeSet};
 
 /// Registers `relief.displacement`, `relief.inflate`, `relief.compose` and
@@ -28,6 +28,14 @@ pub struct SaveHeightmapParams {
     pub path: String,
 }
 
+relievo_node::inputs! {
+    /// The inputs of `relief.save_heightmap`.
+    pub struct SaveHeightmapIn {
+        /// the relief to save
+        relief: Relief,
+    }
+}
+
 /// `relief.save_heightmap`.
 pub struct SaveHeightmap;
 impl Node for SaveHeightmap {
@@ -38,13 +46,10 @@ impl Node for SaveHeightmap {
         z = z_min_mm + code / 65535 · (z_max_mm − z_min_mm).";
     type Params = SaveHeightmapParams;
     fn ports(p: &mut Ports) {
-        p.input::<relievo_types::Relief>("relief", "the relief to save");
+        SaveHeightmapIn::declare(p);
     }
     fn run(params: &SaveHeightmapParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        if params.path.is_empty() {
-            return Err(NodeError::msg("relief.save_heightmap needs `path`"));
-        }
-        let relief = io.input::<relievo_types::Relief>("relief")?;
+        let relief = SaveHeightmapIn::read(io)?.relief;
         let (img, lo, hi) = crate::heightmap::normalised(relief);
         let opts = relievo_nodes_image::io::EncodeOptions {
             bit_depth: relievo_nodes_image::io::BitDepth::Sixteen,
@@ -66,6 +71,21 @@ impl Node for SaveHeightmap {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `relief.displacement`.
+    pub struct DisplacementIn {
+        /// the strokes (hard labels and soft opacities)
+        strokes: StrokeSet,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `relief.displacement`.
+    pub struct DisplacementOut {
+        /// 1 channel, heights in pixels
+        displacement: Image,
+    }
+}
+
 /// `relief.displacement`.
 pub struct Displacement;
 impl Node for Displacement {
@@ -77,13 +97,30 @@ impl Node for Displacement {
         the label map. Heights in pixels, 0 on the background.";
     type Params = DisplacementParams;
     fn ports(p: &mut Ports) {
-        p.input::<StrokeSet>("strokes", "the strokes (hard labels and soft opacities)")
-            .output::<Image>("displacement", "1 channel, heights in pixels");
+        DisplacementIn::declare(p);
+        DisplacementOut::declare(p);
     }
     fn run(params: &DisplacementParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let d = displacement(io.input::<StrokeSet>("strokes")?, params)?;
-        io.set("displacement", d);
+        DisplacementOut {
+            displacement: displacement(DisplacementIn::read(io)?.strokes, params)?,
+        }
+        .write(io);
         Ok(())
+    }
+}
+
+relievo_node::inputs! {
+    /// The inputs of `relief.inflate`.
+    pub struct InflateIn {
+        /// the strokes (hard labels)
+        strokes: StrokeSet,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `relief.inflate`.
+    pub struct InflateOut {
+        /// 1 channel, heights in pixels
+        inflation: Image,
     }
 }
 
@@ -102,8 +139,8 @@ impl Node for Inflate {
         its slope cues; z = height_scale · f. Heights in pixels, 0 on the background.";
     type Params = InflateParams;
     fn ports(p: &mut Ports) {
-        p.input::<StrokeSet>("strokes", "the strokes (hard labels)")
-            .output::<Image>("inflation", "1 channel, heights in pixels");
+        InflateIn::declare(p);
+        InflateOut::declare(p);
     }
     fn reads(params: &InflateParams) -> Vec<String> {
         if params.cues.is_empty() {
@@ -113,19 +150,37 @@ impl Node for Inflate {
         }
     }
     fn run(params: &InflateParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let set = io.input::<StrokeSet>("strokes")?;
+        let set = InflateIn::read(io)?.strokes;
         let z = if params.cues.is_empty() {
             inflation(set, params)?
         } else {
             let path = io.resolve(&params.cues);
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                NodeError::msg(format!("cannot read cues file {}: {e}", path.display()))
-            })?;
+            let text = std::fs::read_to_string(&path)
+                .context(format_args!("cannot read cues file {}", path.display()))?;
             let cues = Cues::parse(&text, &path.display().to_string())?;
             inflation_with_cues(set, params, &cues)?
         };
-        io.set("inflation", z);
+        InflateOut { inflation: z }.write(io);
         Ok(())
+    }
+}
+
+relievo_node::inputs! {
+    /// The inputs of `relief.compose`.
+    pub struct ComposeIn {
+        /// the strokes
+        strokes: StrokeSet,
+        /// relief.inflate's map
+        inflation: Image,
+        /// relief.displacement's map
+        displacement: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `relief.compose`.
+    pub struct ComposeOut {
+        /// heights in mm and the owning stroke per pixel
+        relief: Relief,
     }
 }
 
@@ -144,19 +199,15 @@ impl Node for Compose {
         depth_mm; the background stays at 0.";
     type Params = ComposeParams;
     fn ports(p: &mut Ports) {
-        p.input::<StrokeSet>("strokes", "the strokes")
-            .input::<Image>("inflation", "relief.inflate's map")
-            .input::<Image>("displacement", "relief.displacement's map")
-            .output::<Relief>("relief", "heights in mm and the owning stroke per pixel");
+        ComposeIn::declare(p);
+        ComposeOut::declare(p);
     }
     fn run(params: &ComposeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let r = compose(
-            io.input::<StrokeSet>("strokes")?,
-            io.input::<Image>("inflation")?,
-            io.input::<Image>("displacement")?,
-            params,
-        )?;
-        io.set("relief", r);
+        let i = ComposeIn::read(io)?;
+        ComposeOut {
+            relief: compose(i.strokes, i.inflation, i.displacement, params)?,
+        }
+        .write(io);
         Ok(())
     }
 }

@@ -9,6 +9,8 @@
 //! - [`soft_segment`]: painting + hard labels → [`relievo_types::StrokeSet`] with soft alphas,
 //!   node `segment.soft_guided`.
 
+#![deny(missing_docs)]
+
 pub mod edt;
 pub mod guided;
 pub mod merge;

@@ -30,6 +30,23 @@ fn preview(labels: &[u32], edge: &[bool], w: usize, h: usize) -> Image {
     Image::from_vec(w, h, 3, data).expect("sizes agree")
 }
 
+relievo_node::inputs! {
+    /// The inputs of `segment.trapped_ball`.
+    pub struct TrappedBallIn {
+        /// edge map (white = edge), e.g. edges.predict or edges.png
+        edges: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `segment.trapped_ball`.
+    pub struct TrappedBallOut {
+        /// the regions, a partition of the image (layer NO_LAYER, stability 0)
+        regions: Regions,
+        /// regions in overlay colours, edges darkened
+        preview: Image,
+    }
+}
+
 /// `segment.trapped_ball`.
 pub struct TrappedBall;
 impl Node for TrappedBall {
@@ -44,24 +61,41 @@ impl Node for TrappedBall {
         4-connected region; region k of the output is stroke id k + 1.";
     type Params = TrappedBallParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>(
-            "edges",
-            "edge map (white = edge), e.g. edges.predict or edges.png",
-        )
-        .output::<Regions>(
-            "regions",
-            "the regions, a partition of the image (layer NO_LAYER, stability 0)",
-        )
-        .output::<Image>("preview", "regions in overlay colours, edges darkened");
+        TrappedBallIn::declare(p);
+        TrappedBallOut::declare(p);
     }
     fn run(params: &TrappedBallParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let edges = io.input::<Image>("edges")?;
+        let edges = TrappedBallIn::read(io)?.edges;
         let (w, h) = (edges.width(), edges.height());
         let mask = edge_mask(edges, params.threshold);
         let labels = trapped_ball(&mask, w, h, params)?;
-        io.set("preview", preview(&labels, &mask, w, h));
-        io.set("regions", labels_to_regions(&labels, w as u32, h as u32));
+        TrappedBallOut {
+            preview: preview(&labels, &mask, w, h),
+            regions: labels_to_regions(&labels, w as u32, h as u32),
+        }
+        .write(io);
         Ok(())
+    }
+}
+
+relievo_node::inputs! {
+    /// The inputs of `segment.merge`.
+    pub struct MergeIn {
+        /// the painting (linear RGB)
+        painting: Image,
+        /// edge probability, e.g. edges.predict's edges
+        edges: Image,
+        /// hard regions, e.g. segment.trapped_ball
+        regions: Regions,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `segment.merge`.
+    pub struct MergeOut {
+        /// the merged stroke regions; background pixels are in none
+        regions: Regions,
+        /// regions in overlay colours, background black
+        preview: Image,
     }
 }
 
@@ -80,19 +114,15 @@ impl Node for Merge {
         of the output is stroke id k + 1.";
     type Params = MergeParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("painting", "the painting (linear RGB)")
-            .input::<Image>("edges", "edge probability, e.g. edges.predict's edges")
-            .input::<Regions>("regions", "hard regions, e.g. segment.trapped_ball")
-            .output::<Regions>(
-                "regions",
-                "the merged stroke regions; background pixels are in none",
-            )
-            .output::<Image>("preview", "regions in overlay colours, background black");
+        MergeIn::declare(p);
+        MergeOut::declare(p);
     }
     fn run(params: &MergeParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let painting = io.input::<Image>("painting")?;
-        let edges = io.input::<Image>("edges")?;
-        let regions = io.input::<Regions>("regions")?;
+        let MergeIn {
+            painting,
+            edges,
+            regions,
+        } = MergeIn::read(io)?;
         let (w, h) = (painting.width(), painting.height());
         if (regions.width as usize, regions.height as usize) != (w, h)
             || (edges.width(), edges.height()) != (w, h)
@@ -111,12 +141,29 @@ impl Node for Merge {
             .iter()
             .flat_map(|&l| if l == 0 { [0.0; 3] } else { overlay_color(l) })
             .collect();
-        io.set(
-            "preview",
-            Image::from_vec(w, h, 3, pv).expect("sizes agree"),
-        );
-        io.set("regions", labels_to_regions(&merged, w as u32, h as u32));
+        MergeOut {
+            preview: Image::from_vec(w, h, 3, pv).expect("sizes agree"),
+            regions: labels_to_regions(&merged, w as u32, h as u32),
+        }
+        .write(io);
         Ok(())
+    }
+}
+
+relievo_node::inputs! {
+    /// The inputs of `segment.soft_guided`.
+    pub struct SoftGuidedIn {
+        /// the painting (linear RGB), guide of the filter
+        painting: Image,
+        /// hard regions, e.g. segment.trapped_ball
+        regions: Regions,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `segment.soft_guided`.
+    pub struct SoftGuidedOut {
+        /// strokes with soft alpha, hard labels, painting
+        strokes: StrokeSet,
     }
 }
 
@@ -133,13 +180,11 @@ impl Node for SoftGuided {
         label map is the regions'.";
     type Params = SoftParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("painting", "the painting (linear RGB), guide of the filter")
-            .input::<Regions>("regions", "hard regions, e.g. segment.trapped_ball")
-            .output::<StrokeSet>("strokes", "strokes with soft alpha, hard labels, painting");
+        SoftGuidedIn::declare(p);
+        SoftGuidedOut::declare(p);
     }
     fn run(params: &SoftParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let painting = io.input::<Image>("painting")?;
-        let regions = io.input::<Regions>("regions")?;
+        let SoftGuidedIn { painting, regions } = SoftGuidedIn::read(io)?;
         if (regions.width as usize, regions.height as usize)
             != (painting.width(), painting.height())
         {
@@ -152,7 +197,10 @@ impl Node for SoftGuided {
             )));
         }
         let labels = regions_to_labels(regions)?;
-        io.set("strokes", soft_segment(painting, &labels, params)?);
+        SoftGuidedOut {
+            strokes: soft_segment(painting, &labels, params)?,
+        }
+        .write(io);
         Ok(())
     }
 }

@@ -20,6 +20,8 @@
 //! Determinism: every random choice comes from [`rng::Rng`] streams derived from the seed and
 //! the sample's name; nothing depends on thread count or order.
 
+#![deny(missing_docs)]
+
 pub mod bench;
 pub mod brush;
 pub mod calligraphy;

@@ -7,6 +7,8 @@
 //! [`Regions`] live in `relievo-nodes-strokeset`; they are re-exported here at their old
 //! paths (`relievo_nodes_strokes::folder`, `::overlay`, `::regions`).
 
+#![deny(missing_docs)]
+
 pub mod collect;
 pub mod crossing;
 pub mod extent;

@@ -10,7 +10,7 @@ use crate::mser_coherent::mser_coherent;
 pub use crate::mser_coherent::{CoherentMserParams, CoverageTerm, Select};
 use crate::overlay::overlay_color;
 use crate::regions::{NO_LAYER, Regions};
-use relievo_node::{Io, Node, NodeError, Ports, Registry};
+use relievo_node::{Context, Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_image::srgb::oetf;
 use relievo_nodes_layers::LayerStack;
 use relievo_types::{Image, StrokeSet};
@@ -60,6 +60,23 @@ fn regions_preview(regions: &Regions, gray: &[f32]) -> Image {
     Image::from_vec(w, h, 3, data).expect("sizes agree")
 }
 
+relievo_node::inputs! {
+    /// The inputs of `strokes.mser`.
+    pub struct MserIn {
+        /// grey or colour image (linear light)
+        image: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `strokes.mser`.
+    pub struct MserOut {
+        /// the regions, pixels as sorted row-major indices
+        regions: Regions,
+        /// regions in random colours over the grey image
+        preview: Image,
+    }
+}
+
 /// `strokes.mser`.
 pub struct Mser;
 impl Node for Mser {
@@ -70,21 +87,41 @@ impl Node for Mser {
         colour input is reduced to 8-bit grey as OpenCV's BGR2GRAY does. Regions carry no layer.";
     type Params = MserParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>("image", "grey or colour image (linear light)")
-            .output::<Regions>("regions", "the regions, pixels as sorted row-major indices")
-            .output::<Image>("preview", "regions in random colours over the grey image");
+        MserIn::declare(p);
+        MserOut::declare(p);
     }
     fn run(params: &MserParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let img = io.input::<Image>("image")?;
+        let img = MserIn::read(io)?.image;
         let gray = opencv_gray(img)?;
-        let found = mser(&gray, img.width(), img.height(), params)
-            .map_err(|e| NodeError::msg(e.to_string()))?;
+        let found = mser(&gray, img.width(), img.height(), params)?;
         let regions =
             Regions::from_regions(img.width() as u32, img.height() as u32, NO_LAYER, found);
         let g: Vec<f32> = gray.iter().map(|&v| f32::from(v) / 255.0).collect();
-        io.set("preview", regions_preview(&regions, &g));
-        io.set("regions", regions);
+        MserOut {
+            preview: regions_preview(&regions, &g),
+            regions,
+        }
+        .write(io);
         Ok(())
+    }
+}
+
+relievo_node::inputs! {
+    /// The inputs of `strokes.mser_coherent`.
+    pub struct MserCoherentIn {
+        /// the layers (layers.solve or layers.grow_palette)
+        layers: LayerStack,
+        /// coherent lines (flow.coherent_lines), the layers' size
+        lines: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `strokes.mser_coherent`.
+    pub struct MserCoherentOut {
+        /// regions of every layer, each with its layer index
+        regions: Regions,
+        /// regions in random colours over the summed opacities
+        preview: Image,
     }
 }
 
@@ -103,23 +140,14 @@ impl Node for MserCoherent {
         its layer index.";
     type Params = CoherentMserParams;
     fn ports(p: &mut Ports) {
-        p.input::<LayerStack>("layers", "the layers (layers.solve or layers.grow_palette)")
-            .input::<Image>(
-                "lines",
-                "coherent lines (flow.coherent_lines), the layers' size",
-            )
-            .output::<Regions>(
-                "regions",
-                "regions of every layer, each with its layer index",
-            )
-            .output::<Image>(
-                "preview",
-                "regions in random colours over the summed opacities",
-            );
+        MserCoherentIn::declare(p);
+        MserCoherentOut::declare(p);
     }
     fn run(params: &CoherentMserParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let stack = io.input::<LayerStack>("layers")?;
-        let lines = io.input::<Image>("lines")?;
+        let MserCoherentIn {
+            layers: stack,
+            lines,
+        } = MserCoherentIn::read(io)?;
         let (w, h) = (stack.width, stack.height);
         if (lines.width(), lines.height()) != (w, h) {
             return Err(NodeError::msg(format!(
@@ -158,7 +186,7 @@ impl Node for MserCoherent {
             };
             let found = match params.select {
                 Select::Stable => mser_coherent(&opacity, &mask, w, h, params)
-                    .map_err(|e| NodeError::msg(format!("layer {layer}: {e}")))?,
+                    .context(format_args!("layer {layer}"))?,
                 Select::Valleys => {
                     let lines = params.lines_at_minimum.then_some(&mask[..]);
                     let flood = with_lines(&opacity, lines);
@@ -185,8 +213,11 @@ impl Node for MserCoherent {
                     .min(1.0)
             })
             .collect();
-        io.set("preview", regions_preview(&all, &sum));
-        io.set("regions", all);
+        MserCoherentOut {
+            preview: regions_preview(&all, &sum),
+            regions: all,
+        }
+        .write(io);
         Ok(())
     }
 }
@@ -198,6 +229,27 @@ fn check_unit(name: &str, v: f64) -> Result<(), NodeError> {
         Err(NodeError::msg(format!(
             "`{name}` must be in [0, 1], not {v}"
         )))
+    }
+}
+
+relievo_node::inputs! {
+    /// The inputs of `strokes.collect`.
+    pub struct CollectIn {
+        /// the layers the regions came from
+        layers: LayerStack,
+        /// regions with layer indices (strokes.mser_coherent)
+        regions: Regions,
+        /// the painting, the layers' size
+        painting: Image,
+        /// coherent lines (flow.coherent_lines): `Grow` settles boundaries on them
+        lines: Option<Image>,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `strokes.collect`.
+    pub struct CollectOut {
+        /// the stroke set
+        strokes: StrokeSet,
     }
 }
 
@@ -216,23 +268,16 @@ impl Node for Collect {
         it with strokes.save.";
     type Params = CollectParams;
     fn ports(p: &mut Ports) {
-        p.input::<LayerStack>("layers", "the layers the regions came from")
-            .input::<Regions>(
-                "regions",
-                "regions with layer indices (strokes.mser_coherent)",
-            )
-            .input::<Image>("painting", "the painting, the layers' size")
-            .optional_input::<Image>(
-                "lines",
-                "coherent lines (flow.coherent_lines): `Grow` settles boundaries on them",
-            )
-            .output::<StrokeSet>("strokes", "the stroke set");
+        CollectIn::declare(p);
+        CollectOut::declare(p);
     }
     fn run(params: &CollectParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let stack = io.input::<LayerStack>("layers")?;
-        let regions = io.input::<Regions>("regions")?;
-        let painting = io.input::<Image>("painting")?;
-        let lines = io.optional_input::<Image>("lines")?;
+        let CollectIn {
+            layers: stack,
+            regions,
+            painting,
+            lines,
+        } = CollectIn::read(io)?;
         if (regions.width as usize, regions.height as usize) != (stack.width, stack.height) {
             return Err(NodeError::msg(format!(
                 "the regions are {}x{} but the layers are {}x{}",
@@ -293,9 +338,8 @@ impl Node for Collect {
                     &params.grown(w, h),
                 )
             }
-        }
-        .map_err(|e| NodeError::msg(e.to_string()))?;
-        io.set("strokes", set);
+        }?;
+        CollectOut { strokes: set }.write(io);
         Ok(())
     }
 }

@@ -9,6 +9,8 @@
 //! (LStroke, DStroke, the synthetic data, the benchmark) can read and write stroke sets
 //! without compiling another family's solvers.
 
+#![deny(missing_docs)]
+
 pub mod folder;
 pub mod nodes;
 pub mod overlay;

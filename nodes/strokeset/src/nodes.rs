@@ -30,6 +30,21 @@ pub struct SaveFolderParams {
     pub dir: String,
 }
 
+relievo_node::inputs! {
+    /// The inputs of `strokes.save`.
+    pub struct SaveIn {
+        /// the stroke set to save
+        strokes: StrokeSet,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `strokes.load`.
+    pub struct LoadOut {
+        /// the stroke set
+        strokes: StrokeSet,
+    }
+}
+
 /// `strokes.save`.
 pub struct Save;
 impl Node for Save {
@@ -45,14 +60,10 @@ impl Node for Save {
         earlier, larger set stays behind; the node owns the folder.";
     type Params = SaveFolderParams;
     fn ports(p: &mut Ports) {
-        p.input::<StrokeSet>("strokes", "the stroke set to save");
+        SaveIn::declare(p);
     }
     fn run(params: &SaveFolderParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        if params.dir.is_empty() {
-            return Err(NodeError::msg("strokes.save needs `dir`"));
-        }
-        let set = io.input::<StrokeSet>("strokes")?;
-        let files = folder::encode_folder(set)?;
+        let files = folder::encode_folder(SaveIn::read(io)?.strokes)?;
         io.write_folder(&io.resolve(&params.dir), &files)
     }
 }
@@ -70,7 +81,7 @@ impl Node for Load {
         absolute path, every listed stroke file.";
     type Params = FolderParams;
     fn ports(p: &mut Ports) {
-        p.output::<StrokeSet>("strokes", "the stroke set");
+        LoadOut::declare(p);
     }
     /// `dir/manifest.json`, `dir/labels.png`, `dir/painting.png`, and — when `dir` is absolute
     /// and its manifest is readable now — `dir/stroke_NNNNN.png` for each listed stroke.
@@ -86,11 +97,10 @@ impl Node for Load {
         }
     }
     fn run(params: &FolderParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        if params.dir.is_empty() {
-            return Err(NodeError::msg("strokes.load needs `dir`"));
+        LoadOut {
+            strokes: folder::load_folder(&io.resolve(&params.dir))?,
         }
-        let set = folder::load_folder(&io.resolve(&params.dir))?;
-        io.set("strokes", set);
+        .write(io);
         Ok(())
     }
 }

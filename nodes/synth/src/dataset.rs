@@ -22,11 +22,12 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::SynthError;
 use crate::library::StrokeLibrary;
 use crate::paint::PaintParams;
+pub use crate::sample::Origin;
 use crate::sample::{SAMPLE_FILE, Sample, encode_sample, sample_with};
 use crate::scenes::Scenes;
 
@@ -36,27 +37,6 @@ pub const FORMAT: u32 = 1;
 
 /// Prefix of the temp folders a sample is written into before it is renamed into place.
 pub const TEMP_PREFIX: &str = ".tmp-synth-";
-
-/// Where a data-set sample came from: everything its bytes depend on. Recorded in its
-/// `sample.json`; a re-run skips a folder whose origin is the one it would write.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Origin {
-    /// [`FORMAT`].
-    pub format: u32,
-    /// Seed of the data set.
-    pub seed: u64,
-    /// Index of the sample in the data set.
-    pub index: u64,
-    /// Side of the (square) scene, pixels.
-    pub size: usize,
-    /// [`StrokeLibrary::fingerprint`], hexadecimal.
-    pub library: String,
-    /// [`Scenes::fingerprint`], hexadecimal.
-    pub scenes: String,
-    /// The painting parameters.
-    pub params: PaintParams,
-}
 
 /// What writing one sample did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -23,6 +23,8 @@
 //! - Every random choice comes from a fixed generator (xoshiro256\*\*) seeded from the seed
 //!   and, for [`sample`], the index; nothing depends on thread count or scheduling.
 
+#![deny(missing_docs)]
+
 mod augment;
 mod dataset;
 mod library;

@@ -9,7 +9,6 @@ use relievo_nodes_image::io::{self, ChannelMode, DecodeOptions};
 use relievo_types::Image;
 
 use crate::SynthError;
-use crate::procedural;
 use crate::rng::Fnv;
 
 /// One stroke of the library: a rectangle of opacity (thesis Fig. 5.6), with what placing it
@@ -214,7 +213,7 @@ pub(crate) fn bilinear(a: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
 /// strokes of *kylebrush*, picked at random for each stroke).
 #[derive(Clone, Debug, Default)]
 pub struct StrokeLibrary {
-    templates: Vec<StrokeTemplate>,
+    pub(crate) templates: Vec<StrokeTemplate>,
 }
 
 /// The files of `data/brushes/`, compiled in (see [`StrokeLibrary::bundled`]).
@@ -365,21 +364,6 @@ impl StrokeLibrary {
         let templates = BUNDLED
             .iter()
             .map(|(name, bytes)| decode_brush(name, bytes).expect("bundled brushes decode"))
-            .collect();
-        StrokeLibrary { templates }
-    }
-
-    /// `count` procedural strokes, a deterministic function of `seed`: tapered flat and round
-    /// brushes along curved (Bézier) paths, C and S strokes (as in Rosemaling) and dry-brush
-    /// strokes with bristle gaps, each with pressure (width) and opacity varying along the
-    /// path. The longer side of each lies in `size_range` (pixels, inclusive; clamped to at
-    /// least 4).
-    #[must_use]
-    pub fn procedural(seed: u64, count: usize, size_range: (usize, usize)) -> Self {
-        let lo = size_range.0.max(4);
-        let hi = size_range.1.max(lo);
-        let templates = (0..count)
-            .map(|i| procedural::template(seed, i, lo, hi))
             .collect();
         StrokeLibrary { templates }
     }

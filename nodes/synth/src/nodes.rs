@@ -56,6 +56,29 @@ fn library(which: Library) -> &'static StrokeLibrary {
     }
 }
 
+relievo_node::inputs! {
+    /// The inputs of `synth.paint`.
+    pub struct PaintIn {
+        /// the image to paint (any channels; grey is replicated)
+        scene: Image,
+    }
+}
+relievo_node::outputs! {
+    /// The outputs of `synth.paint`.
+    pub struct PaintOut {
+        /// the lit (and augmented) painting, linear RGB
+        painting: Image,
+        /// the strokes over white before lighting, linear RGB
+        canvas: Image,
+        /// 1 on visible stroke boundaries, else 0; one channel
+        edges: Image,
+        /// height map in stroke thicknesses; one channel
+        height: Image,
+        /// the strokes in paint order, full alphas, labels
+        strokes: StrokeSet,
+    }
+}
+
 /// `synth.paint`.
 pub struct Paint;
 impl Node for Paint {
@@ -70,30 +93,24 @@ impl Node for Paint {
         normals. Optional augmentation keeps the ground truth exact.";
     type Params = SynthPaintParams;
     fn ports(p: &mut Ports) {
-        p.input::<Image>(
-            "scene",
-            "the image to paint (any channels; grey is replicated)",
-        )
-        .output::<Image>("painting", "the lit (and augmented) painting, linear RGB")
-        .output::<Image>(
-            "canvas",
-            "the strokes over white before lighting, linear RGB",
-        )
-        .output::<Image>(
-            "edges",
-            "1 on visible stroke boundaries, else 0; one channel",
-        )
-        .output::<Image>("height", "height map in stroke thicknesses; one channel")
-        .output::<StrokeSet>("strokes", "the strokes in paint order, full alphas, labels");
+        PaintIn::declare(p);
+        PaintOut::declare(p);
     }
     fn run(params: &SynthPaintParams, io: &mut Io<'_>) -> Result<(), NodeError> {
-        let scene = io.input::<Image>("scene")?;
-        let s = crate::paint(scene, library(params.library), &params.paint, params.seed)?;
-        io.set("painting", s.painting);
-        io.set("canvas", s.canvas);
-        io.set("edges", s.edges);
-        io.set("height", s.height);
-        io.set("strokes", s.truth);
+        let s = crate::paint(
+            PaintIn::read(io)?.scene,
+            library(params.library),
+            &params.paint,
+            params.seed,
+        )?;
+        PaintOut {
+            painting: s.painting,
+            canvas: s.canvas,
+            edges: s.edges,
+            height: s.height,
+            strokes: s.truth,
+        }
+        .write(io);
         Ok(())
     }
 }

@@ -11,7 +11,7 @@
 
 use ndarray::Array2;
 
-use crate::library::StrokeTemplate;
+use crate::library::{StrokeLibrary, StrokeTemplate};
 use crate::rng::{Rng, stream};
 
 /// The kinds of procedural stroke, made in turn.
@@ -219,6 +219,21 @@ fn render(kind: Kind, rng: &mut Rng, side: usize) -> Array2<f32> {
         *out = (edge * dome * opacity(t) * bristle(v, t)).clamp(0.0, 1.0);
     }
     alpha
+}
+
+impl StrokeLibrary {
+    /// `count` procedural strokes, a deterministic function of `seed`: tapered flat and round
+    /// brushes along curved (Bézier) paths, C and S strokes (as in Rosemaling) and dry-brush
+    /// strokes with bristle gaps, each with pressure (width) and opacity varying along the
+    /// path. The longer side of each lies in `size_range` (pixels, inclusive; clamped to at
+    /// least 4).
+    #[must_use]
+    pub fn procedural(seed: u64, count: usize, size_range: (usize, usize)) -> Self {
+        let lo = size_range.0.max(4);
+        let hi = size_range.1.max(lo);
+        let templates = (0..count).map(|i| template(seed, i, lo, hi)).collect();
+        StrokeLibrary { templates }
+    }
 }
 
 #[cfg(test)]

@@ -6,17 +6,37 @@ use std::path::Path;
 use relievo_nodes_image::io::{BitDepth, EncodeOptions, Transfer, encode_png};
 use relievo_nodes_strokeset::folder::encode_folder;
 use relievo_types::{Image, Stroke, StrokeSet};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::SynthError;
 use crate::augment::{Warp, photometric};
-use crate::dataset::Origin;
 use crate::library::StrokeLibrary;
 use crate::paint::{PaintParams, PaintStats, paint_strokes};
 use crate::render::{normalise, random_light, render};
 use crate::rng::{Rng, derive_seed, stream};
 use crate::scenes::{Scenes, to_rgb};
 use crate::truth::{edges, marked_strokes, replay_marked};
+
+/// Where a data-set sample came from: everything its bytes depend on. Recorded in its
+/// `sample.json`; a re-run skips a folder whose origin is the one it would write.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Origin {
+    /// [`crate::dataset::FORMAT`].
+    pub format: u32,
+    /// Seed of the data set.
+    pub seed: u64,
+    /// Index of the sample in the data set.
+    pub index: u64,
+    /// Side of the (square) scene, pixels.
+    pub size: usize,
+    /// [`StrokeLibrary::fingerprint`], hexadecimal.
+    pub library: String,
+    /// [`Scenes::fingerprint`], hexadecimal.
+    pub scenes: String,
+    /// The painting parameters.
+    pub params: PaintParams,
+}
 
 /// A synthetic painting with its exact ground truth (the outputs of Algorithm 2, after line 21).
 #[derive(Clone, Debug, PartialEq)]

@@ -1,4 +1,7 @@
-//! Tests of the plain functions over hand-made stroke sets.
+//! Tests of the plain functions over hand-made stroke sets; those of the inflation with
+//! markup cues are in `cues`.
+
+mod cues;
 
 use crate::*;
 use relievo_types::{Image, Stroke, StrokeSet};

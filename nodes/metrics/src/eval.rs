@@ -1,10 +1,12 @@
-//! `relievo eval PRED_DIR TRUTH_DIR`: stroke metrics over one sample or many.
+//! Stroke metrics over one sample or many (`relievo eval PRED_DIR TRUTH_DIR`): the sample
+//! pairs of two folders, one row of [`StrokeMetrics`] per sample, their mean, a readable table
+//! and a contact sheet (painting | truth | prediction per sample).
 
+use crate::{Regions, StrokeMetrics, evaluate_with};
 use relievo_nodes_image::io::{EncodeOptions, encode_png};
 use relievo_nodes_image::resize::{Filter, resize};
-use relievo_nodes_metrics::{Regions, StrokeMetrics, evaluate_with};
-use relievo_nodes_strokes::folder::{MANIFEST_FILE, load_folder};
-use relievo_nodes_strokes::overlay::overlay;
+use relievo_nodes_strokeset::folder::{MANIFEST_FILE, load_folder};
+use relievo_nodes_strokeset::overlay::overlay;
 use relievo_types::{Image, StrokeSet};
 use std::path::{Path, PathBuf};
 
