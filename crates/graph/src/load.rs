@@ -251,10 +251,7 @@ type Entries<'a> = Vec<(String, Span, &'a RonNode)>;
 type Edges = (Vec<Vec<Edge>>, HashMap<(usize, usize), Span>);
 
 /// The `Graph(…)` around the nodes: its description and the node entries (id, id span, body).
-fn parse_graph<'a>(
-    cx: &mut Cx,
-    root: &'a RonNode,
-) -> Option<(Option<String>, Entries<'a>)> {
+fn parse_graph<'a>(cx: &mut Cx, root: &'a RonNode) -> Option<(Option<String>, Entries<'a>)> {
     match &root.value {
         RonValue::Struct { name: Some(n), .. } | RonValue::Named { name: n, .. }
             if n.name == "Graph" => {}
@@ -503,11 +500,7 @@ fn check_override_nodes(cx: &mut Cx, overrides: &[Override], ids: &HashMap<Strin
 
 /// Pass 2: every input's reference resolved to an edge, types checked, required inputs
 /// connected. Returns each node's edges (in the kind's port order) and each edge's span.
-fn edge_pass(
-    cx: &mut Cx,
-    pending: &[Pending<'_>],
-    ids: &HashMap<String, usize>,
-) -> Edges {
+fn edge_pass(cx: &mut Cx, pending: &[Pending<'_>], ids: &HashMap<String, usize>) -> Edges {
     let mut edges: Vec<Vec<Edge>> = vec![Vec::new(); pending.len()];
     let mut edge_spans: HashMap<(usize, usize), Span> = HashMap::new();
     let id_list: Vec<&str> = pending.iter().map(|p| p.id.as_str()).collect();
