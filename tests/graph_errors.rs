@@ -212,3 +212,34 @@ fn rendered_diagnostic_shows_the_source_line() {
     let span = errs[0].span;
     assert_eq!(&s[span.start..span.end], "\"image.lod\"");
 }
+
+/// A required path left out is refused when the graph loads, at its node, by the schema's
+/// `length(min = 1)`: the nodes that read or write one no longer check it when they run.
+#[test]
+fn a_required_path_left_out_is_refused_at_its_node() {
+    let h = Harness::new();
+    for (kind, param) in [
+        ("image.load", "path"),
+        ("image.save", "path"),
+        ("layers.save", "dir"),
+        ("strokes.save", "dir"),
+        ("strokes.load", "dir"),
+        ("relief.save_heightmap", "path"),
+        ("mesh.save_obj", "path"),
+        ("mesh.save_glb", "path"),
+        ("mesh.save_stl", "path"),
+        ("edit.animate", "glb"),
+    ] {
+        for params in ["", ", params: ()", &format!(", params: ({param}: \"\")")] {
+            let src = format!("Graph(nodes: {{\n  \"n\": (kind: \"{kind}\"{params}),\n}})");
+            let errs = h.load(&src).expect_err(kind);
+            let want = format!("node `n`: parameter error ({kind}): `{param}` is required");
+            assert!(
+                errs.iter()
+                    .any(|e| e.to_string().starts_with("test.ron:2:")
+                        && e.to_string().contains(&want)),
+                "{kind} {params}: {errs:#?}"
+            );
+        }
+    }
+}
