@@ -55,14 +55,13 @@ pub enum Insert {
     Top,
 }
 
-/// Parameters of [`grow_palette`] (Algorithm 1) and of `layers.grow_palette`; the field docs
-/// are the node's user docs.
+/// Parameters of palette growth (Algorithm 1, `layers.grow_palette`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct GrowParams {
     /// The solves, as `layers.solve`'s parameters (defaults: Eq. 4.9). `order` applies to the
-    /// given palette before the first solve; `preview` must stay `false`. Read by the node:
-    /// [`grow_palette`] takes its solve parameters as an argument of their own.
+    /// given palette before the first solve; `preview` must stay `false`. (Read by the node:
+    /// the library function takes them as an argument of their own.)
     pub solve: SolveParams,
     /// Binarisation threshold τ (Algorithm 1, line 1): a layer is foreground where its opacity
     /// exceeds this. In `(0, 1)`.
@@ -85,7 +84,7 @@ pub struct GrowParams {
     /// Where a new colour goes: `Search` (the position whose preview solve reconstructs best)
     /// or `Top`.
     pub insert: Insert,
-    /// Longer side of the preview solves that score the insertion positions ([`Insert::Search`]).
+    /// Longer side of the preview solves that score the insertion positions (`insert: Search`).
     #[schemars(range(min = 1, max = MAX_PIXELS))]
     pub preview_side: usize,
 }

@@ -10,8 +10,7 @@ use std::time::Instant;
 
 /// How to solve: the parameters of `layers.solve` (and, as `solve`, of `layers.grow_palette`).
 /// The defaults are thesis Eq. 4.9; Eq. 4.3 is `w_spatial: 10, w_flow: 0, w_edge: 0`
-/// ([`SolveParams::with_weights`] with [`Weights::EQ_4_3`]). The field docs are the node's user
-/// docs.
+/// (`SolveParams::with_weights(Weights::EQ_4_3)` in code).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolveParams {
@@ -67,7 +66,7 @@ pub struct SolveParams {
     /// Where the opacities start: `Uniform` (Tan et al.'s multi-resolution scheme from
     /// `initial_alpha`; the thesis) or `Nearest` (default: as `Uniform`, and at full resolution
     /// every pixel within `init_within` of a palette colour starts opaque in its layer, so that
-    /// palette colours inside the hull are not left as blends; see [`Init`]).
+    /// palette colours inside the hull are not left as blends).
     pub init: Init,
     /// `Nearest`: how near (sRGB `[0, 1]` distance) a pixel must be to a palette colour to
     /// start opaque in its layer.
@@ -82,8 +81,8 @@ pub struct SolveParams {
     /// Starry Night and Sakai's flowers for under a second; with the `Auto` palettes of 12
     /// colours it takes 16–27 s on one core and ends worse on two of the three (Starry Night
     /// 2.07 → 3.91), its preview scores not carrying over to the full solve. Read by the nodes
-    /// (`layers.solve`, `layers.grow_palette`), not by [`solve`], which takes the palette in
-    /// the order given.
+    /// (`layers.solve`, `layers.grow_palette`); the solver takes the palette in the order
+    /// given.
     pub order: OrderChoice,
     /// Longer side of the preview solves that score the orders in `Search` (read by the nodes).
     #[schemars(range(min = 1, max = MAX_PIXELS))]

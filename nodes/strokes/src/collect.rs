@@ -29,10 +29,9 @@ pub enum CollectMode {
     AsFound,
 }
 
-/// Parameters of `strokes.collect`: [`collect`] reads the `AsFound` fields (`max_overlap`,
-/// `min_area`); the `Grow` fields are fractions of the painting, turned into the pixel
-/// figures of [`collect_grown`] by [`CollectParams::grown`]. The field docs are the node's
-/// user docs.
+/// Parameters of `strokes.collect`: `AsFound` reads `max_overlap` and `min_area`; the
+/// `Grow` fields are fractions of the painting (`CollectParams::grown` turns them into
+/// pixels).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CollectParams {

@@ -73,11 +73,10 @@ pub enum Select {
     Stable,
 }
 
-/// Parameters of `strokes.mser_coherent`: [`mser_coherent`] reads the `Stable` fields
-/// (`delta` … `coverage`), the node the `Valleys` ones (for
-/// [`crate::extent::persistence_seeds`]). The thesis gives no values; Δ and the areas default
-/// to OpenCV's MSER defaults (the thesis builds on that implementation). The field docs are
-/// the node's user docs.
+/// Parameters of `strokes.mser_coherent`: the modified MSER reads the `Stable` fields
+/// (`delta` … `coverage`), the valley seeds the `Valleys` ones. The thesis gives no values;
+/// Δ and the areas default to OpenCV's MSER defaults (the thesis builds on that
+/// implementation).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CoherentMserParams {
