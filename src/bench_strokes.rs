@@ -96,7 +96,7 @@ impl Runner for EngineRunner<'_> {
         ];
         let g = load(graph, self.registry, &overrides).map_err(|errs| {
             errs.iter()
-                .map(|e| e.to_string())
+                .map(ToString::to_string)
                 .collect::<Vec<_>>()
                 .join("; ")
         })?;

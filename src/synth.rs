@@ -162,7 +162,7 @@ fn cmd_synth_benchlike(a: &SynthArgs) -> i32 {
     };
     let r = pool.install(|| {
         write_train_range(&a.out, kind, a.start..end, a.seed, a.size, &glyphs, &|| {
-            bar.inc(1)
+            bar.inc(1);
         })
     });
     bar.finish_and_clear();

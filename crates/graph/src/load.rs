@@ -453,7 +453,7 @@ fn node_pass<'a>(
             Ok(pp) => {
                 for out in kind.output_paths(&pp) {
                     let span = params_node
-                        .and_then(|n| n.as_fields())
+                        .and_then(RonNode::as_fields)
                         .and_then(|f| f.into_iter().find(|(k, _)| k.name == out.param))
                         .map_or(*id_span, |(_, v)| v.span);
                     writes.push((pending.len(), out, span));
@@ -803,7 +803,7 @@ fn find_cycle(edges: &[Vec<Edge>], members: &[usize]) -> Vec<usize> {
 
 /// The params block with overridden fields replaced (or added).
 fn merge_params(params: Option<&RonNode>, ovs: &[(Ident, RonNode)]) -> RonNode {
-    let mut fields: Vec<(Ident, RonNode)> = match params.and_then(|p| p.as_fields()) {
+    let mut fields: Vec<(Ident, RonNode)> = match params.and_then(RonNode::as_fields) {
         Some(f) => f.into_iter().map(|(k, v)| (k, v.clone())).collect(),
         None => Vec::new(),
     };

@@ -125,7 +125,7 @@ pub fn palette(kind: PaletteKind, rng: &mut Rng) -> Vec<[u8; 3]> {
                 rng.uniform(40.0, 170.0),
                 rng.uniform(40.0, 170.0),
             ];
-            let mut cols = vec![start.map(|v| v.round())];
+            let mut cols = vec![start.map(f32::round)];
             for _ in 1..k {
                 let step = rng.uniform(7.5, 10.5);
                 let last = *cols.last().expect("one colour");

@@ -806,7 +806,7 @@ mod tests {
         assert!(err_of(dir.path()).contains("manifest.json"));
         let dir = saved();
         edit_manifest(dir.path(), |v| {
-            v["strokes"][0]["color"] = serde_json::json!([1, 2])
+            v["strokes"][0]["color"] = serde_json::json!([1, 2]);
         });
         assert!(err_of(dir.path()).contains("manifest.json"));
     }
