@@ -477,7 +477,10 @@ pub fn encode_png(img: &Image, opts: &EncodeOptions) -> Result<Vec<u8>, ImageIoE
     };
 
     let mut png = Vec::new();
-    PngEncoder::new_with_quality(&mut png, CompressionType::Default, FilterType::Adaptive)
+    // `Fast` (fdeflate) rather than miniz's default level: deflate was a fifth of LStroke's
+    // whole run at 512 px (perf), and `layers.save` went from 1.2–1.8 s to 0.34–0.37 s for
+    // files 17–24 % larger. Still lossless and deterministic.
+    PngEncoder::new_with_quality(&mut png, CompressionType::Fast, FilterType::Adaptive)
         .write_image(&bytes, w, h, color)
         .map_err(|source| ImageIoError::Encode { path: None, source })?;
     Ok(png)
