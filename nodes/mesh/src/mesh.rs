@@ -41,6 +41,8 @@ use crate::surface::{Surface, build_surface};
 use rayon::prelude::*;
 use relievo_types::{Image, Relief, StrokeSet};
 use relievo_value::{DecodeError, Reader, Value, Writer};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, VecDeque};
 
 /// A named part of a [`Mesh`]: the background plate or one stroke. Its vertices and triangles
@@ -247,19 +249,31 @@ impl Value for Mesh {
     }
 }
 
-/// Options of [`build_mesh`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Parameters of `mesh.build`: how the relief becomes a textured mesh (also the options of
+/// `build_mesh`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct BuildOptions {
-    /// Decimation block size in cells (1 = one cell per pixel).
+    /// Decimation: blocks of `step × step` cells wholly inside one stroke (or the plate) become
+    /// one quad (1 = one cell per pixel). The outlines are never decimated.
+    #[schemars(range(min = 1, max = 4096))]
     pub step: u32,
-    /// Texels per pixel of the full-resolution painting (0.25–8).
+    /// Texels of the texture atlas per pixel of the full-resolution painting (0.25–8). At 1 the
+    /// front view reproduces the painting pixel for pixel.
+    #[schemars(range(min = 0.25, max = 8))]
     pub texel_density: f32,
-    /// Window radius of the guided filter that places the outlines, in working pixels.
+    /// Window radius, in stroke (working) pixels, of the guided filter that upsamples the
+    /// strokes' masks to the painting and places their outlines between pixel centres (0–64;
+    /// larger: smoother outlines, less tied to the painting's edges).
+    #[schemars(range(min = 0, max = 64))]
     pub outline_radius: f32,
-    /// Regulariser of that guided filter (sRGB² units, > 0).
+    /// Regulariser of that guided filter, on sRGB values squared (> 0; smaller: outlines keep
+    /// closer to the painting's colour edges).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub outline_eps: f32,
-    /// Triangles meeting at a vertex share its normal when their normals are within this
-    /// angle, degrees (0–180).
+    /// Triangles meeting at a vertex share a smooth normal when they turn by less than this,
+    /// degrees (0–180); sharper folds, such as the top of a stroke's skirt, stay creased.
+    #[schemars(range(min = 0, max = 180))]
     pub crease_deg: f32,
 }
 

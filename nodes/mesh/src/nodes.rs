@@ -24,46 +24,6 @@ pub fn register(r: &mut Registry) {
         .add::<Preview>();
 }
 
-/// Parameters of `mesh.build`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct BuildParams {
-    /// Decimation: blocks of `step × step` cells wholly inside one stroke (or the plate) become
-    /// one quad (1 = one cell per pixel). The outlines are never decimated.
-    #[schemars(range(min = 1, max = 4096))]
-    pub step: u32,
-    /// Texels of the texture atlas per pixel of the full-resolution painting (0.25–8). At 1 the
-    /// front view reproduces the painting pixel for pixel.
-    #[schemars(range(min = 0.25, max = 8))]
-    pub texel_density: f32,
-    /// Window radius, in stroke (working) pixels, of the guided filter that upsamples the
-    /// strokes' masks to the painting and places their outlines between pixel centres (0–64;
-    /// larger: smoother outlines, less tied to the painting's edges).
-    #[schemars(range(min = 0, max = 64))]
-    pub outline_radius: f32,
-    /// Regulariser of that guided filter, on sRGB values squared (> 0; smaller: outlines keep
-    /// closer to the painting's colour edges).
-    #[schemars(extend("exclusiveMinimum" = 0))]
-    pub outline_eps: f32,
-    /// Triangles meeting at a vertex share a smooth normal when they turn by less than this,
-    /// degrees (0–180); sharper folds, such as the top of a stroke's skirt, stay creased.
-    #[schemars(range(min = 0, max = 180))]
-    pub crease_deg: f32,
-}
-
-impl Default for BuildParams {
-    fn default() -> Self {
-        let o = BuildOptions::default();
-        BuildParams {
-            step: o.step,
-            texel_density: o.texel_density,
-            outline_radius: o.outline_radius,
-            outline_eps: o.outline_eps,
-            crease_deg: o.crease_deg,
-        }
-    }
-}
-
 relievo_node::inputs! {
     /// The inputs of `mesh.build`.
     pub struct BuildIn {
@@ -94,22 +54,15 @@ impl Node for Build {
         it), each stroke coming down to what lies beneath it; creased vertex normals; a texture \
         atlas with one tile per piece holding the painting where that piece is seen from the \
         front, at the full-resolution painting's size. Millimetres, y up.";
-    type Params = BuildParams;
+    type Params = BuildOptions;
     fn ports(p: &mut Ports) {
         BuildIn::declare(p);
         BuildOut::declare(p);
     }
-    fn run(params: &BuildParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &BuildOptions, io: &mut Io<'_>) -> Result<(), NodeError> {
         let i = BuildIn::read(io)?;
-        let opts = BuildOptions {
-            step: params.step,
-            texel_density: params.texel_density,
-            outline_radius: params.outline_radius,
-            outline_eps: params.outline_eps,
-            crease_deg: params.crease_deg,
-        };
         BuildOut {
-            mesh: build_mesh(i.relief, i.strokes, i.painting, &opts)?,
+            mesh: build_mesh(i.relief, i.strokes, i.painting, params)?,
         }
         .write(io);
         Ok(())
@@ -370,7 +323,7 @@ mod tests {
         inputs.insert("strokes", AnyValue::new(set));
         let kind = r.get("mesh.build").unwrap();
         let mut io = Io::new("b", &inputs, &kind.outputs, &env);
-        Build::run(&BuildParams::default(), &mut io).unwrap();
+        Build::run(&BuildOptions::default(), &mut io).unwrap();
         let mesh = io.into_outputs()["mesh"].clone();
         assert!(mesh.downcast_ref::<Mesh>().is_some());
         let mut minputs = BTreeMap::new();
