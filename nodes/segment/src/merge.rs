@@ -1383,6 +1383,20 @@ mod tests {
         (painting, edges, labels)
     }
 
+    /// Merging by `simple_affinity` alone: no background, gap, contrast or colour-step test.
+    fn plain() -> MergeParams {
+        MergeParams {
+            affinity: simple_affinity(),
+            threshold: 0.5,
+            min_share: 0.0,
+            background: false,
+            gaps: false,
+            contrast: 0.0,
+            color_step: 0.0,
+            ..MergeParams::default()
+        }
+    }
+
     fn simple_affinity() -> Logistic {
         // Merge when the boundary is weak and the colours agree.
         let mut weights = vec![0.0; PAIR_FEATURES.len()];
@@ -1394,20 +1408,7 @@ mod tests {
     #[test]
     fn a_weak_boundary_between_like_colours_is_merged_a_strong_one_is_not() {
         let (painting, edges, labels) = three_regions();
-        let p = MergeParams {
-            merge: true,
-            affinity: simple_affinity(),
-            threshold: 0.5,
-            band: 3,
-            min_share: 0.0,
-            background: false,
-            background_model: default_background(),
-            background_threshold: 0.5,
-            gaps: false,
-            contrast: 0.0,
-            color_step: 0.0,
-            step_share: 0.5,
-        };
+        let p = plain();
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[0], out[13]);
         assert_ne!(out[0], out[20]);
@@ -1448,15 +1449,7 @@ mod tests {
         let noisy_rag = Rag::new(&noisy_pair, &edges, &labels, 3).unwrap();
         let (cf, cn) = (flat_rag.contrast(1, 2), noisy_rag.contrast(1, 2));
         assert!(cf > 2.0 && cn < 1.0, "contrast flat {cf}, noisy {cn}");
-        let p = MergeParams {
-            affinity: simple_affinity(),
-            threshold: 0.5,
-            min_share: 0.0,
-            background: false,
-            gaps: false,
-            color_step: 0.0,
-            ..MergeParams::default()
-        };
+        let p = plain();
         let count = |img: &Image, p: &MergeParams| {
             *merge_regions(img, &edges, &labels, p)
                 .unwrap()
@@ -1516,21 +1509,14 @@ mod tests {
         let mut weights = vec![0.0; REGION_FEATURES.len()];
         weights[4] = 20.0; // frame_share
         let p = MergeParams {
-            merge: true,
-            affinity: simple_affinity(),
             threshold: 2.0,
             band: 2,
-            min_share: 0.0,
             background: true,
             background_model: Logistic {
                 bias: -5.0,
                 weights,
             },
-            background_threshold: 0.5,
-            gaps: false,
-            contrast: 0.0,
-            color_step: 0.0,
-            step_share: 0.5,
+            ..plain()
         };
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[0], 0);
@@ -1542,18 +1528,10 @@ mod tests {
         let (painting, edges, mut labels) = three_regions();
         labels[5 * 30 + 20] = 4; // a one-pixel speck inside region 3
         let p = MergeParams {
-            merge: true,
-            affinity: simple_affinity(),
             threshold: 2.0,
             band: 2,
             min_share: 0.01,
-            background: false,
-            background_model: default_background(),
-            background_threshold: 0.5,
-            gaps: false,
-            contrast: 0.0,
-            color_step: 0.0,
-            step_share: 0.5,
+            ..plain()
         };
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[5 * 30 + 20], out[5 * 30 + 21]);
@@ -1564,21 +1542,12 @@ mod tests {
     fn bad_sizes_and_models_are_errors() {
         let (painting, edges, labels) = three_regions();
         let p = MergeParams {
-            merge: true,
             affinity: Logistic {
                 bias: 0.0,
                 weights: vec![1.0],
             },
-            threshold: 0.5,
             band: 2,
-            min_share: 0.0,
-            background: false,
-            background_model: default_background(),
-            background_threshold: 0.5,
-            gaps: false,
-            contrast: 0.0,
-            color_step: 0.0,
-            step_share: 0.5,
+            ..plain()
         };
         assert!(merge_regions(&painting, &edges, &labels, &p).is_err());
         let p = MergeParams {

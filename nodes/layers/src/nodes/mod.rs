@@ -80,6 +80,15 @@ mod tests {
         (img, pal)
     }
 
+    /// `painting()` wired to the `image` and `palette` inputs.
+    fn painting_inputs() -> BTreeMap<&'static str, AnyValue> {
+        let (img, pal) = painting();
+        BTreeMap::from([
+            ("image", AnyValue::new(img)),
+            ("palette", AnyValue::new(pal)),
+        ])
+    }
+
     fn eq_4_3() -> GrowParams {
         let mut p = GrowParams::default();
         p.solve.w_spatial = 10.0;
@@ -93,10 +102,7 @@ mod tests {
     fn grow_palette_node_adds_the_mix_and_reports_it() {
         let r = registry();
         let kind = r.get("layers.grow_palette").unwrap();
-        let (img, pal) = painting();
-        let mut inputs = BTreeMap::new();
-        inputs.insert("image", AnyValue::new(img));
-        inputs.insert("palette", AnyValue::new(pal));
+        let inputs = painting_inputs();
         let env = MemoryEnv::default();
         let mut io = Io::new("g", &inputs, &kind.outputs, &env);
         GrowPalette::run(&eq_4_3(), &mut io).unwrap();
@@ -115,10 +121,7 @@ mod tests {
     fn grow_palette_node_errors_instead_of_panicking() {
         let r = registry();
         let kind = r.get("layers.grow_palette").unwrap();
-        let (img, pal) = painting();
-        let mut inputs = BTreeMap::new();
-        inputs.insert("image", AnyValue::new(img));
-        inputs.insert("palette", AnyValue::new(pal));
+        let inputs = painting_inputs();
         // Eq. 4.9 defaults without flow and lines.
         let env = MemoryEnv::default();
         let mut io = Io::new("g", &inputs, &kind.outputs, &env);
