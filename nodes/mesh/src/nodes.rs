@@ -3,9 +3,7 @@
 
 use crate::glb::write_glb;
 use crate::obj::write_obj;
-use crate::preview::{
-    PreviewOptions, TurntableOptions, encode_apng, render_preview, render_turntable,
-};
+use crate::preview::{PreviewOptions, encode_apng, render_preview, render_turntable};
 use crate::stl::write_stl;
 use crate::{BuildOptions, Mesh, build_mesh};
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
@@ -180,61 +178,6 @@ impl Node for SaveStl {
     }
 }
 
-/// Parameters of `render.preview`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(default, deny_unknown_fields)]
-pub struct PreviewParams {
-    /// Longer side of the front view, pixels (at most 4096).
-    #[schemars(range(min = 1, max = 4096))]
-    pub size: u32,
-    /// Turn of the two side views about the vertical axis, degrees (0–80).
-    #[schemars(range(min = 0, max = 80))]
-    pub angle_deg: f32,
-    /// Tilt of every view, degrees (−80–80; positive: seen from above).
-    #[schemars(range(min = -80, max = 80))]
-    pub tilt_deg: f32,
-    /// Ambient light fraction in [0, 1].
-    #[schemars(range(min = 0, max = 1))]
-    pub ambient: f32,
-    /// Gap between the views, pixels.
-    #[schemars(range(max = 1024))]
-    pub gap: u32,
-    /// Optional turntable: an animated PNG written here (relative to the graph file), the
-    /// relief swinging left and right; empty for none.
-    #[schemars(extend("x-relievo-output" = "file"))]
-    pub turntable: String,
-    /// Frames of the turntable (2–360).
-    #[schemars(range(min = 2, max = 360))]
-    pub turntable_frames: u32,
-    /// Longer side of the turntable's frames, pixels (at most 4096).
-    #[schemars(range(min = 1, max = 4096))]
-    pub turntable_size: u32,
-    /// The turntable swings between −this and +this, degrees (0–80).
-    #[schemars(range(min = 0, max = 80))]
-    pub turntable_swing_deg: f32,
-    /// Time per turntable frame, milliseconds.
-    pub turntable_delay_ms: u16,
-}
-
-impl Default for PreviewParams {
-    fn default() -> Self {
-        let o = PreviewOptions::default();
-        let t = TurntableOptions::default();
-        PreviewParams {
-            size: o.size,
-            angle_deg: o.angle_deg,
-            tilt_deg: o.tilt_deg,
-            ambient: o.ambient,
-            gap: o.gap,
-            turntable: String::new(),
-            turntable_frames: t.frames,
-            turntable_size: t.size,
-            turntable_swing_deg: t.swing_deg,
-            turntable_delay_ms: 80,
-        }
-    }
-}
-
 relievo_node::inputs! {
     /// The inputs of `render.preview`.
     pub struct PreviewIn {
@@ -259,31 +202,16 @@ impl Node for Preview {
         contact sheet of three orthographic views (−angle, front, +angle about the vertical \
         axis, tilted), the mesh's texture (the painting's colours) lit by Lambert shading with \
         ambient; optionally a turntable as an animated PNG. CPU only.";
-    type Params = PreviewParams;
+    type Params = PreviewOptions;
     fn ports(p: &mut Ports) {
         PreviewIn::declare(p);
         PreviewOut::declare(p);
     }
-    fn run(params: &PreviewParams, io: &mut Io<'_>) -> Result<(), NodeError> {
+    fn run(params: &PreviewOptions, io: &mut Io<'_>) -> Result<(), NodeError> {
         let mesh = PreviewIn::read(io)?.mesh;
-        let opts = PreviewOptions {
-            size: params.size,
-            angle_deg: params.angle_deg,
-            tilt_deg: params.tilt_deg,
-            ambient: params.ambient,
-            gap: params.gap,
-        };
-        let img = render_preview(mesh, &opts)?;
+        let img = render_preview(mesh, params)?;
         if !params.turntable.is_empty() {
-            let t = TurntableOptions {
-                size: params.turntable_size,
-                frames: params.turntable_frames,
-                swing_deg: params.turntable_swing_deg,
-                tilt_deg: params.tilt_deg,
-                ambient: params.ambient,
-                supersample: TurntableOptions::default().supersample,
-            };
-            let frames = render_turntable(mesh, &t)?;
+            let frames = render_turntable(mesh, &params.turntable_options())?;
             let apng = encode_apng(&frames, params.turntable_delay_ms)?;
             let path = io.resolve(&params.turntable);
             io.write_file(&path, &apng)?;
@@ -330,7 +258,7 @@ mod tests {
         minputs.insert("mesh", mesh);
         let kind = r.get("render.preview").unwrap();
         let mut io = Io::new("p", &minputs, &kind.outputs, &env);
-        let pp = PreviewParams {
+        let pp = PreviewOptions {
             size: 64,
             turntable: "turntable.png".into(),
             turntable_frames: 4,

@@ -12,30 +12,78 @@ use crate::{Mesh, MeshError};
 use rayon::prelude::*;
 use relievo_nodes_image::srgb::oetf;
 use relievo_types::Image;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
-/// Options of [`render_preview`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Options of [`render_preview`] and the parameters of `render.preview` (one struct: the
+/// node's schema, docs and defaults are these). The `turntable*` fields choose the optional
+/// turntable the node writes; [`PreviewOptions::turntable_options`] turns them into the
+/// [`TurntableOptions`] of [`render_turntable`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct PreviewOptions {
-    /// Longer side of the front view in pixels.
+    /// Longer side of the front view, pixels (at most 4096).
+    #[schemars(range(min = 1, max = 4096))]
     pub size: u32,
     /// Turn of the two side views about the vertical axis, degrees (0–80).
+    #[schemars(range(min = 0, max = 80))]
     pub angle_deg: f32,
-    /// Tilt of every view about the horizontal axis, degrees (−80–80; positive: from above).
+    /// Tilt of every view, degrees (−80–80; positive: seen from above).
+    #[schemars(range(min = -80, max = 80))]
     pub tilt_deg: f32,
-    /// Ambient light fraction in `[0, 1]`.
+    /// Ambient light fraction in [0, 1].
+    #[schemars(range(min = 0, max = 1))]
     pub ambient: f32,
     /// Gap between the views, pixels.
+    #[schemars(range(max = 1024))]
     pub gap: u32,
+    /// Optional turntable: an animated PNG written here (relative to the graph file), the
+    /// relief swinging left and right; empty for none.
+    #[schemars(extend("x-relievo-output" = "file"))]
+    pub turntable: String,
+    /// Frames of the turntable (2–360).
+    #[schemars(range(min = 2, max = 360))]
+    pub turntable_frames: u32,
+    /// Longer side of the turntable's frames, pixels (at most 4096).
+    #[schemars(range(min = 1, max = 4096))]
+    pub turntable_size: u32,
+    /// The turntable swings between −this and +this, degrees (0–80).
+    #[schemars(range(min = 0, max = 80))]
+    pub turntable_swing_deg: f32,
+    /// Time per turntable frame, milliseconds.
+    pub turntable_delay_ms: u16,
 }
 
 impl Default for PreviewOptions {
     fn default() -> Self {
+        let t = TurntableOptions::default();
         PreviewOptions {
             size: 512,
             angle_deg: 45.0,
             tilt_deg: 20.0,
             ambient: 0.25,
             gap: 4,
+            turntable: String::new(),
+            turntable_frames: t.frames,
+            turntable_size: t.size,
+            turntable_swing_deg: t.swing_deg,
+            turntable_delay_ms: 80,
+        }
+    }
+}
+
+impl PreviewOptions {
+    /// The turntable these options ask for: its own size, frames and swing, the views' tilt
+    /// and ambient light, and [`TurntableOptions`]' default supersampling.
+    #[must_use]
+    pub fn turntable_options(&self) -> TurntableOptions {
+        TurntableOptions {
+            size: self.turntable_size,
+            frames: self.turntable_frames,
+            swing_deg: self.turntable_swing_deg,
+            tilt_deg: self.tilt_deg,
+            ambient: self.ambient,
+            ..TurntableOptions::default()
         }
     }
 }
@@ -308,13 +356,22 @@ mod tests {
         assert!(reddish > 300, "{reddish}");
         let lum: Vec<f32> = px.iter().map(|p| p[0] + p[1] + p[2]).collect();
         assert!(lum.iter().any(|&l| l > 0.9) && lum.iter().any(|&l| l < 0.5));
-        assert!(render_preview(&mesh, &PreviewOptions { size: 0, ..opts }).is_err());
+        assert!(
+            render_preview(
+                &mesh,
+                &PreviewOptions {
+                    size: 0,
+                    ..opts.clone()
+                }
+            )
+            .is_err()
+        );
         assert!(
             render_preview(
                 &mesh,
                 &PreviewOptions {
                     angle_deg: 90.0,
-                    ..opts
+                    ..opts.clone()
                 }
             )
             .is_err()

@@ -21,8 +21,8 @@ use relievo_nodes_image::srgb;
 
 use crate::SynthError;
 use crate::library::bilinear;
-use crate::paint::{RawStroke, crop, quantise_alpha};
 use crate::rng::Rng;
+use crate::stroke::{RawStroke, crop, quantise_alpha};
 
 /// Which augmentations may be applied, and how strongly. Each one is drawn per painting:
 /// flips and the distortion and rotation with probability 1/2, a quarter-turn count uniform in

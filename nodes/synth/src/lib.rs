@@ -35,6 +35,7 @@ mod render;
 mod rng;
 mod sample;
 mod scenes;
+mod stroke;
 mod texture;
 mod truth;
 

@@ -5,7 +5,8 @@
 //! Replaying, rather than keeping what the painting loop accumulated, lets geometric
 //! augmentation warp the strokes and get every map from the warped strokes exactly.
 
-use crate::paint::{RawStroke, over, srgb_to_linear};
+use crate::paint::{over, srgb_to_linear};
+use crate::stroke::RawStroke;
 
 /// Alpha above which a stroke owns a pixel (its hard mask).
 pub const HARD_ALPHA: f32 = 0.5;
