@@ -5,6 +5,7 @@
 //! region merging (`nodes/segment`, which reads the tangents across region borders), so that
 //! neither family compiles the other.
 
+use crate::raster::Grid;
 use rayon::prelude::*;
 use relievo_types::{FlowField, Image};
 use thiserror::Error;
@@ -82,14 +83,13 @@ pub fn normalize(v: [f32; 2]) -> [f32; 2] {
     }
 }
 
-/// The Sobel gradient `g = (g_x, g_y)` of a `w × h` row-major raster (each kernel divided by
-/// 8, so a unit ramp has slope 1; borders replicated) and its magnitude `|g|`.
-///
-/// # Panics
-/// If `img.len() != w * h`.
+/// The Sobel gradient `g = (g_x, g_y)` of a raster (each kernel divided by 8, so a unit ramp
+/// has slope 1; borders replicated) and its magnitude `|g|`. The one Sobel of relievo (the
+/// raster toolkit's [`crate::raster::sobel`]).
 #[must_use]
-pub fn sobel(img: &[f32], w: usize, h: usize) -> (Vec<[f32; 2]>, Vec<f32>) {
-    assert_eq!(img.len(), w * h, "sobel: raster is not {w}x{h}");
+pub fn sobel(img: Grid<'_, f32>) -> (Vec<[f32; 2]>, Vec<f32>) {
+    let (w, h) = (img.width(), img.height());
+    let img = img.as_slice();
     let mut grad = vec![[0.0f32; 2]; w * h];
     grad.par_chunks_mut(w.max(1))
         .enumerate()
@@ -120,7 +120,7 @@ pub fn sobel(img: &[f32], w: usize, h: usize) -> (Vec<[f32; 2]>, Vec<f32>) {
 pub fn initial_tangents(gray: &Image, srgb_encode: bool) -> Result<FlowField, GreyError> {
     let data = grey_samples(gray, srgb_encode, 1.0)?;
     let (w, h) = (gray.width(), gray.height());
-    let (grad, mag) = sobel(&data, w, h);
+    let (grad, mag) = sobel(Grid::new(&data, w, h).expect("grey samples are w x h"));
     let max = mag.iter().fold(0.0f32, |a, &b| a.max(b));
     let magnitude: Vec<f32> = if max > 0.0 {
         mag.iter().map(|&m| (m / max).min(1.0)).collect()
@@ -153,7 +153,7 @@ mod tests {
     #[test]
     fn sobel_of_a_ramp() {
         let img: Vec<f32> = (0..20).map(|i| (i % 5) as f32).collect();
-        let (g, m) = sobel(&img, 5, 4);
+        let (g, m) = sobel(Grid::new(&img, 5, 4).unwrap());
         assert_eq!(g[7], [1.0, 0.0]);
         assert_eq!(m[7], 1.0);
         // Replicated border: half the slope at the edge columns.

@@ -504,22 +504,11 @@ mod tests {
     use super::*;
     use image::{ImageBuffer, ImageFormat, Luma, Rgb, Rgba};
 
-    /// Deterministic pseudo-random numbers (xorshift64*).
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-        }
-    }
-
     /// `n` codes in `0..=max`, always including 0 and `max`.
     fn codes(n: usize, max: u32, seed: u64) -> Vec<u32> {
-        let mut rng = Rng(seed);
+        let mut rng = crate::raster::rng::XorShift64Star::from_state(seed);
         let mut v: Vec<u32> = (0..n)
-            .map(|_| (rng.next() % (u64::from(max) + 1)) as u32)
+            .map(|_| (rng.next_u64() % (u64::from(max) + 1)) as u32)
             .collect();
         v[0] = 0;
         v[n - 1] = max;
@@ -833,25 +822,25 @@ mod tests {
 
     #[test]
     fn random_bytes_are_an_error() {
-        let mut rng = Rng(99);
+        let mut rng = crate::raster::rng::XorShift64Star::from_state(99);
         assert!(matches!(
             decode(&[], &DecodeOptions::default()),
             Err(ImageIoError::UnsupportedFormat { .. })
         ));
         for len in [1usize, 7, 64, 1000] {
-            let bytes: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+            let bytes: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
             assert!(decode(&bytes, &DecodeOptions::default()).is_err());
         }
     }
 
     #[test]
     fn garbage_after_a_valid_signature_is_an_error() {
-        let mut rng = Rng(7);
+        let mut rng = crate::raster::rng::XorShift64Star::from_state(7);
         let magics: [&[u8]; 4] = [b"\x89PNG\r\n\x1a\n", b"\xff\xd8\xff", b"II*\0", b"MM\0*"];
         for magic in magics {
             for _ in 0..20 {
                 let mut bytes = magic.to_vec();
-                bytes.extend((0..200).map(|_| rng.next() as u8));
+                bytes.extend((0..200).map(|_| rng.next_u64() as u8));
                 // JPEG decoders may tolerate junk; what matters is that nothing panics.
                 let r = decode(&bytes, &DecodeOptions::default());
                 if magic[0] != 0xff {

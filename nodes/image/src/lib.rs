@@ -1,6 +1,8 @@
 //! Plain image algorithms for relievo: file decoding and PNG encoding with exact sRGB
 //! handling ([`io`]), resampling ([`resize`]), luminance ([`gray`]) and gradients ([`gradient`]:
-//! Sobel, the initial edge tangents).
+//! Sobel, the initial edge tangents), and the raster toolkit every node crate shares
+//! ([`raster`]: a borrowed 2-D view, connected components, box sums, distance transforms,
+//! seeded generators and hash mixers).
 //!
 //! # Colour conventions
 //!
@@ -24,6 +26,7 @@ pub mod gradient;
 pub mod gray;
 pub mod io;
 pub mod nodes;
+pub mod raster;
 pub mod resize;
 pub mod srgb;
 
