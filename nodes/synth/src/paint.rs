@@ -415,29 +415,18 @@ pub(crate) fn stamp_with(
     Some((bbox, alpha, paint))
 }
 
-/// Sobel gradient `(gx, gy)` of the luminance of a linear RGB image, edges clamped.
+/// Sobel gradient `(gx, gy)` of the luminance of a linear RGB image, edges clamped: the
+/// toolkit's [`relievo_nodes_image::raster::sobel`] times 8 (the kernels unnormalised, as the
+/// painter's isophote test `|g| > 1e-6` was tuned on; exact, a power of two).
 fn sobel(scene: &[f32], w: usize, h: usize) -> (Vec<f32>, Vec<f32>) {
     let grey: Vec<f32> = scene
         .chunks_exact(3)
         .map(|p| luminance(p[0], p[1], p[2]))
         .collect();
-    let at = |x: isize, y: isize| -> f32 {
-        let x = x.clamp(0, w as isize - 1) as usize;
-        let y = y.clamp(0, h as isize - 1) as usize;
-        grey[y * w + x]
-    };
-    let mut gx = vec![0.0f32; w * h];
-    let mut gy = vec![0.0f32; w * h];
-    for y in 0..h as isize {
-        for x in 0..w as isize {
-            let i = y as usize * w + x as usize;
-            gx[i] = (at(x + 1, y - 1) + 2.0 * at(x + 1, y) + at(x + 1, y + 1))
-                - (at(x - 1, y - 1) + 2.0 * at(x - 1, y) + at(x - 1, y + 1));
-            gy[i] = (at(x - 1, y + 1) + 2.0 * at(x, y + 1) + at(x + 1, y + 1))
-                - (at(x - 1, y - 1) + 2.0 * at(x, y - 1) + at(x + 1, y - 1));
-        }
-    }
-    (gx, gy)
+    let (g, _) = relievo_nodes_image::raster::sobel(
+        relievo_nodes_image::raster::Grid::new(&grey, w, h).expect("the scene is w x h"),
+    );
+    g.iter().map(|v| (8.0 * v[0], 8.0 * v[1])).unzip()
 }
 
 /// A ROI candidate: error, whether uncovered, row-major index. `err < 0` = none.

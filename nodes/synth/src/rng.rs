@@ -2,14 +2,8 @@
 //! SplitMix64), so that a sample is the same bytes on every run, at every thread count and
 //! whatever versions of other crates are in the build.
 
-/// One SplitMix64 step (Steele, Lea & Flood 2014): seeds [`Rng`] and mixes seeds.
-pub(crate) fn splitmix64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+pub(crate) use relievo_nodes_image::raster::rng::splitmix64;
+use relievo_nodes_image::raster::rng::{Fnv1a64, Xoshiro256StarStar};
 
 /// Mixes a list of words (a seed, a sample index, a stream number…) into one seed; different
 /// lists give unrelated seeds.
@@ -24,37 +18,7 @@ pub(crate) fn derive_seed(parts: &[u64]) -> u64 {
 
 /// FNV-1a, 64 bits: a fixed, dependency-free content fingerprint (of a stroke library, of a
 /// set of scenes) recorded with every data-set sample; not for security.
-#[derive(Clone, Debug)]
-pub(crate) struct Fnv(u64);
-
-impl Fnv {
-    pub fn new() -> Self {
-        Fnv(0xcbf2_9ce4_8422_2325)
-    }
-    pub fn bytes(&mut self, b: &[u8]) -> &mut Self {
-        for &x in b {
-            self.0 = (self.0 ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        self
-    }
-    /// A length-prefixed string, so that `("ab", "c")` and `("a", "bc")` differ.
-    pub fn str(&mut self, s: &str) -> &mut Self {
-        self.u64(s.len() as u64).bytes(s.as_bytes())
-    }
-    pub fn u64(&mut self, v: u64) -> &mut Self {
-        self.bytes(&v.to_le_bytes())
-    }
-    pub fn f32s(&mut self, v: &[f32]) -> &mut Self {
-        self.u64(v.len() as u64);
-        for x in v {
-            self.bytes(&x.to_bits().to_le_bytes());
-        }
-        self
-    }
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
+pub(crate) type Fnv = Fnv1a64;
 
 /// Stream numbers, so that the random choices of one stage do not shift those of another.
 pub(crate) mod stream {
@@ -66,23 +30,14 @@ pub(crate) mod stream {
     pub const LIBRARY: u64 = 6;
 }
 
-/// xoshiro256\*\* (Blackman & Vigna 2018).
+/// xoshiro256\*\* (Blackman & Vigna 2018), with the draws the painter uses.
 #[derive(Clone, Debug)]
-pub(crate) struct Rng {
-    s: [u64; 4],
-}
+pub(crate) struct Rng(Xoshiro256StarStar);
 
 impl Rng {
     /// A generator whose state is four SplitMix64 outputs of `seed`.
     pub fn new(seed: u64) -> Self {
-        let mut st = seed;
-        let s = [
-            splitmix64(&mut st),
-            splitmix64(&mut st),
-            splitmix64(&mut st),
-            splitmix64(&mut st),
-        ];
-        Rng { s }
+        Rng(Xoshiro256StarStar::from_splitmix(seed))
     }
 
     /// A generator for `parts` (see [`derive_seed`]).
@@ -92,15 +47,7 @@ impl Rng {
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        let result = self.s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = self.s[1] << 17;
-        self.s[2] ^= self.s[0];
-        self.s[3] ^= self.s[1];
-        self.s[1] ^= self.s[2];
-        self.s[0] ^= self.s[3];
-        self.s[2] ^= t;
-        self.s[3] = self.s[3].rotate_left(45);
-        result
+        self.0.next_u64()
     }
 
     /// Uniform in `[0, 1)`, 53 bits.
