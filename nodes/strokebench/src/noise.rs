@@ -4,6 +4,8 @@
 //! the painting's side (or of a stroke's width), so the same scene rendered at 256 and 512
 //! pixels shows the same texture, only sharper.
 
+use relievo_nodes_image::raster::rng::{GOLDEN_GAMMA, splitmix_mix};
+
 /// Smooth value noise in `[0, 1]`: random values on the integer lattice, blended with a
 /// quintic fade.
 #[derive(Clone, Copy, Debug)]
@@ -12,12 +14,10 @@ pub struct Noise {
 }
 
 fn hash(seed: u64, x: i64, y: i64) -> f32 {
-    let mut z = seed
-        ^ (x as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
-        ^ (y as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^= z >> 31;
+    let z = splitmix_mix(
+        seed ^ (x as u64).wrapping_mul(GOLDEN_GAMMA)
+            ^ (y as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f),
+    );
     (z >> 40) as f32 / (1u64 << 24) as f32
 }
 

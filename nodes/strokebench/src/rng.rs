@@ -5,21 +5,15 @@
 /// A SplitMix64 generator (Steele, Lea & Flood 2014): 64 bits of state, every output a
 /// bijective mix of a Weyl sequence. Plenty for picking stroke shapes and noise lattices.
 #[derive(Clone, Debug)]
-pub struct Rng(u64);
+pub struct Rng(SplitMix64);
 
-const GOLDEN: u64 = 0x9e37_79b9_7f4a_7c15;
-
-fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+use relievo_nodes_image::raster::rng::{GOLDEN_GAMMA as GOLDEN, SplitMix64, splitmix_mix as mix};
 
 impl Rng {
     /// A generator from a seed.
     #[must_use]
     pub fn new(seed: u64) -> Self {
-        Rng(mix(seed ^ GOLDEN))
+        Rng(SplitMix64::from_state(mix(seed ^ GOLDEN)))
     }
 
     /// A generator for a path of names: different paths give unrelated streams.
@@ -34,8 +28,7 @@ impl Rng {
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(GOLDEN);
-        mix(self.0)
+        self.0.next_u64()
     }
 
     /// Uniform in `[0, 1)`.
