@@ -49,10 +49,8 @@ pub fn flow_preview(flow: &FlowField) -> Image {
 
 /// A uniform value in `[0, 1)` from an integer (splitmix64 finaliser).
 fn hash01(i: u64) -> f32 {
-    let mut z = i.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
+    use relievo_nodes_image::raster::rng::{GOLDEN_GAMMA, splitmix_mix};
+    let z = splitmix_mix(i.wrapping_add(GOLDEN_GAMMA));
     (z >> 40) as f32 / (1u64 << 24) as f32
 }
 

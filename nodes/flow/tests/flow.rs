@@ -10,10 +10,8 @@ use std::path::PathBuf;
 
 /// A deterministic value in `[-1, 1)` per integer.
 fn noise(i: usize) -> f32 {
-    let mut z = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x1234_5678;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
+    use relievo_nodes_image::raster::rng::{GOLDEN_GAMMA, splitmix_mix};
+    let z = splitmix_mix((i as u64).wrapping_mul(GOLDEN_GAMMA) ^ 0x1234_5678);
     (z >> 40) as f32 / (1u64 << 23) as f32 - 1.0
 }
 
