@@ -13,11 +13,9 @@ const BLEND: f32 = 0.5;
 const BOUNDARY: f32 = 0.4;
 
 /// SplitMix64 finaliser: a well-mixed 64-bit hash of `x`.
-fn mix(mut x: u64) -> u64 {
-    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
+fn mix(x: u64) -> u64 {
+    use relievo_nodes_image::raster::rng::{GOLDEN_GAMMA, splitmix_mix};
+    splitmix_mix(x.wrapping_add(GOLDEN_GAMMA))
 }
 
 /// The overlay colour of stroke `id`, linear RGB.
