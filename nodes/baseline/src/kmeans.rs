@@ -17,6 +17,7 @@
 //!    than [`KmeansCcParams::min_area`] of the image are dropped. One stroke per component,
 //!    binary alpha, its mean colour; ids in cluster order, then by first pixel.
 
+use relievo_nodes_image::raster::{Connectivity, Grid, label_components};
 use relievo_nodes_image::srgb;
 use relievo_types::{Image, StrokeSet};
 use schemars::JsonSchema;
@@ -223,7 +224,8 @@ pub fn kmeans_cc(painting: &Image, p: &KmeansCcParams) -> Result<StrokeSet, Kmea
             continue;
         }
         let mask: Vec<bool> = cluster.iter().map(|&k| k == c).collect();
-        for comp in relievo_nodes_layers::line_components(&mask, w, h) {
+        let grid = Grid::new(&mask, w, h).expect("one cluster per pixel");
+        for comp in label_components(grid, Connectivity::Eight).pixel_lists() {
             if comp.len() < min_px {
                 continue;
             }
