@@ -1,5 +1,6 @@
 //! Connected-component labelling: the one implementation every node crate uses (LStroke's
-//! coherent lines and shared regions, trapped-ball regions, the k-means floor's strokes).
+//! coherent lines and shared regions, trapped-ball regions, the k-means floor's strokes), and
+//! the one `find` of the union–find passes over other elements ([`find_root`]).
 //!
 //! A depth-first fill from each unlabelled pixel in raster order, so components are numbered
 //! `1, 2, …` in raster order of their first pixel: the numbering is a pure function of the
@@ -126,6 +127,45 @@ pub fn label_components_by<T>(
     Components { labels, count }
 }
 
+/// An index type of a disjoint-set forest ([`find_root`]): `u32` or `usize`.
+pub trait ForestIndex: Copy + PartialEq {
+    /// As a slice index.
+    fn index(self) -> usize;
+}
+
+impl ForestIndex for u32 {
+    #[inline]
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl ForestIndex for usize {
+    #[inline]
+    fn index(self) -> usize {
+        self
+    }
+}
+
+/// The root of `x` in the disjoint-set (union–find) forest `parent`, where a root is its own
+/// parent, with full path compression: every node on the way then points at the root. The
+/// one `find` of relievo's union–find passes (component trees, branch pairing, crease
+/// groups, region merging); each caller keeps its own union rule.
+#[inline]
+pub fn find_root<T: ForestIndex>(parent: &mut [T], x: T) -> T {
+    let mut r = x;
+    while parent[r.index()] != r {
+        r = parent[r.index()];
+    }
+    let mut x = x;
+    while parent[x.index()] != r {
+        let next = parent[x.index()];
+        parent[x.index()] = r;
+        x = next;
+    }
+    r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -175,6 +215,17 @@ mod tests {
         let g = Grid::new(&v, 3, 2).unwrap();
         let c = label_components_by(g, Connectivity::Four, |_| true, |a, b| a == b);
         assert_eq!(c.labels, [1, 2, 3, 1, 2, 3]);
+    }
+
+    #[test]
+    fn find_root_compresses_paths_and_finds_the_same_root() {
+        // 0 <- 1 <- 2 <- 3, and 4 alone.
+        let mut p: Vec<u32> = vec![0, 0, 1, 2, 4];
+        assert_eq!(find_root(&mut p, 3), 0);
+        assert_eq!(p, [0, 0, 0, 0, 4]);
+        assert_eq!(find_root(&mut p, 4u32), 4);
+        let mut q: Vec<usize> = vec![1, 2, 2];
+        assert_eq!(find_root(&mut q, 0usize), 2);
     }
 
     proptest! {
