@@ -39,6 +39,7 @@ use crate::MeshError;
 use crate::outline::GuidedOutline;
 use crate::surface::{Surface, build_surface};
 use rayon::prelude::*;
+use relievo_nodes_image::raster::find_root;
 use relievo_types::{Image, Relief, StrokeSet};
 use relievo_value::{DecodeError, Reader, Value, Writer};
 use schemars::JsonSchema;
@@ -648,18 +649,11 @@ fn crease_normals(
         let n = cs.len();
         parent.clear();
         parent.extend(0..n);
-        fn find(p: &mut [usize], mut i: usize) -> usize {
-            while p[i] != i {
-                p[i] = p[p[i]];
-                i = p[i];
-            }
-            i
-        }
         for a in 0..n {
             for b in a + 1..n {
                 let (fa, fb) = (fu[cs[a].0 as usize], fu[cs[b].0 as usize]);
                 if fa[0] * fb[0] + fa[1] * fb[1] + fa[2] * fb[2] >= cos {
-                    let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                    let (ra, rb) = (find_root(&mut parent, a), find_root(&mut parent, b));
                     if ra != rb {
                         parent[ra.max(rb)] = ra.min(rb);
                     }
@@ -670,7 +664,7 @@ fn crease_normals(
         let mut id_of_root: Vec<(usize, u32)> = Vec::new();
         let mut sums: Vec<[f64; 3]> = Vec::new();
         for a in 0..n {
-            let r = find(&mut parent, a);
+            let r = find_root(&mut parent, a);
             let k = match id_of_root.iter().position(|&(root, _)| root == r) {
                 Some(k) => k,
                 None => {
