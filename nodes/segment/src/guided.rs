@@ -23,164 +23,20 @@
 //! buffers a call, spent much of its time on their page faults and memory traffic.
 
 use rayon::prelude::*;
+use relievo_nodes_image::raster;
 
 /// Box sums of radius `r`: `dst(x, y) = Σ src(x', y')` over `|x' − x| ≤ r`, `|y' − y| ≤ r`
-/// inside the `width × height` image (windows are clipped at the border). Separable running
-/// sums (vertical, then horizontal) accumulated in `f64`: `O(N)` whatever `r`.
+/// inside the `width × height` image (windows are clipped at the border): the raster
+/// toolkit's [`raster::box_sum`], for this crate's `(slice, width, height)` callers.
 ///
 /// # Panics
 /// When `src` or `dst` does not hold `width · height` values.
 pub fn box_sum(src: &[f32], width: usize, height: usize, r: usize, dst: &mut [f32]) {
-    assert_eq!(
-        src.len(),
-        width * height,
-        "box_sum: src is not width x height"
-    );
-    box_sum_rows(
-        |y, row| row.copy_from_slice(&src[y * width..(y + 1) * width]),
-        width,
-        height,
+    raster::box_sum(
+        raster::Grid::new(src, width, height).expect("box_sum: src is not width x height"),
         r,
-        dst,
+        raster::GridMut::new(dst, width, height).expect("box_sum: dst is not width x height"),
     );
-}
-
-/// [`box_sum`] of an image given row by row: `row(y, buf)` fills `buf` (`width` values) with
-/// row `y` (each row is asked for twice), so products of planes need no buffer of their own.
-///
-/// # Panics
-/// When `dst` does not hold `width · height` values.
-pub fn box_sum_rows(
-    mut row: impl FnMut(usize, &mut [f32]),
-    width: usize,
-    height: usize,
-    r: usize,
-    dst: &mut [f32],
-) {
-    let (w, h) = (width, height);
-    assert_eq!(dst.len(), w * h, "box_sum: dst is not width x height");
-    if w == 0 || h == 0 {
-        return;
-    }
-    // Vertical pass into dst.
-    let mut acc = vec![0f64; w];
-    let mut ad = vec![0f32; w];
-    let mut sb = vec![0f32; w];
-    for y in 0..=r.min(h - 1) {
-        row(y, &mut ad);
-        for (a, &v) in acc.iter_mut().zip(&ad) {
-            *a += f64::from(v);
-        }
-    }
-    for y in 0..h {
-        let out = &mut dst[y * w..(y + 1) * w];
-        for (o, &a) in out.iter_mut().zip(&acc) {
-            *o = a as f32;
-        }
-        let add = y + r + 1 < h;
-        let sub = y >= r;
-        if add {
-            row(y + r + 1, &mut ad);
-        }
-        if sub {
-            row(y - r, &mut sb);
-        }
-        match (add, sub) {
-            (true, true) => {
-                for ((a, &p), &m) in acc.iter_mut().zip(&ad).zip(&sb) {
-                    *a += f64::from(p) - f64::from(m);
-                }
-            }
-            (true, false) => {
-                for (a, &p) in acc.iter_mut().zip(&ad) {
-                    *a += f64::from(p);
-                }
-            }
-            (false, true) => {
-                for (a, &m) in acc.iter_mut().zip(&sb) {
-                    *a -= f64::from(m);
-                }
-            }
-            (false, false) => {}
-        }
-    }
-    // Horizontal pass, in place, four rows at a time (independent running sums).
-    let mut lines = vec![0f32; 4 * w];
-    for rows in dst.chunks_mut(4 * w) {
-        let k = rows.len() / w;
-        lines[..rows.len()].copy_from_slice(rows);
-        if k == 4 {
-            horizontal4(&lines, w, r, rows);
-        } else {
-            for j in 0..k {
-                horizontal(&lines[j * w..(j + 1) * w], r, &mut rows[j * w..(j + 1) * w]);
-            }
-        }
-    }
-}
-
-/// Running sum of radius `r` along one row.
-fn horizontal(line: &[f32], r: usize, out: &mut [f32]) {
-    let w = line.len();
-    let mut s: f64 = line[..=r.min(w - 1)].iter().map(|&v| f64::from(v)).sum();
-    for x in 0..w {
-        out[x] = s as f32;
-        if x + r + 1 < w {
-            s += f64::from(line[x + r + 1]);
-        }
-        if x >= r {
-            s -= f64::from(line[x - r]);
-        }
-    }
-}
-
-/// [`horizontal`] on four rows of width `w` at once (`lines` and `out` hold them in turn).
-fn horizontal4(lines: &[f32], w: usize, r: usize, out: &mut [f32]) {
-    if 2 * r + 2 > w {
-        for j in 0..4 {
-            horizontal(&lines[j * w..(j + 1) * w], r, &mut out[j * w..(j + 1) * w]);
-        }
-        return;
-    }
-    let (l0, rest) = lines.split_at(w);
-    let (l1, rest) = rest.split_at(w);
-    let (l2, l3) = rest.split_at(w);
-    let (o0, rest) = out.split_at_mut(w);
-    let (o1, rest) = rest.split_at_mut(w);
-    let (o2, o3) = rest.split_at_mut(w);
-    let ls = [l0, l1, l2, l3];
-    let mut s = ls.map(|l| l[..=r].iter().map(|&v| f64::from(v)).sum::<f64>());
-    // Head: x < r, only additions (x + r + 1 < w holds since 2r + 2 <= w).
-    for x in 0..r {
-        o0[x] = s[0] as f32;
-        o1[x] = s[1] as f32;
-        o2[x] = s[2] as f32;
-        o3[x] = s[3] as f32;
-        for (sj, l) in s.iter_mut().zip(ls) {
-            *sj += f64::from(l[x + r + 1]);
-        }
-    }
-    // Middle: both ends move.
-    for x in r..w - r - 1 {
-        o0[x] = s[0] as f32;
-        o1[x] = s[1] as f32;
-        o2[x] = s[2] as f32;
-        o3[x] = s[3] as f32;
-        s[0] += f64::from(l0[x + r + 1]) - f64::from(l0[x - r]);
-        s[1] += f64::from(l1[x + r + 1]) - f64::from(l1[x - r]);
-        s[2] += f64::from(l2[x + r + 1]) - f64::from(l2[x - r]);
-        s[3] += f64::from(l3[x + r + 1]) - f64::from(l3[x - r]);
-    }
-    // Tail: only subtractions.
-    for x in w - r - 1..w {
-        o0[x] = s[0] as f32;
-        o1[x] = s[1] as f32;
-        o2[x] = s[2] as f32;
-        o3[x] = s[3] as f32;
-        for (sj, l) in s.iter_mut().zip(ls) {
-            *sj -= f64::from(l[x - r]);
-        }
-    }
 }
 
 /// Number of image pixels in each window along one axis: `min(i + r, n − 1) − max(i − r, 0) + 1`.
@@ -813,10 +669,8 @@ mod tests {
         let mut s = seed;
         (0..n)
             .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((s >> 40) as f32) / (1u64 << 24) as f32
+                ((relievo_nodes_image::raster::rng::lcg64(&mut s) >> 40) as f32)
+                    / (1u64 << 24) as f32
             })
             .collect()
     }

@@ -11,14 +11,13 @@
 
 #![deny(missing_docs)]
 
-pub mod edt;
 pub mod guided;
 pub mod merge;
 pub mod nodes;
 pub mod soft;
 pub mod trapped_ball;
 
-pub use guided::{ColorGuide, box_sum, box_sum_rows, guided_filter_color, guided_filter_gray};
+pub use guided::{ColorGuide, box_sum, guided_filter_color, guided_filter_gray};
 pub use merge::{
     Logistic, MergeParams, PAIR_FEATURES, REGION_FEATURES, Rag, fit_logistic, lab, merge_greedy,
     merge_greedy_gated, merge_regions, oracle_pairs, paper_gaps,

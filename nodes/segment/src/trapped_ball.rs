@@ -7,7 +7,7 @@
 //! `D_r` the disc `{(dx, dy) : dx² + dy² ≤ r²}`:
 //!
 //! 1. **Erosion** — the ball centres `E = {p free : d(p, O)² > r²}` (the disc around `p` holds
-//!    no pixel of `O`), from one exact distance transform ([`crate::edt`]).
+//!    no pixel of `O`), from one exact distance transform (the raster toolkit's [`feature_transform`]).
 //! 2. **Trapping** — the 4-connected components of `E`.
 //! 3. **Dilation** — each component back by `D_r`: a free pixel joins the component of its
 //!    nearest ball centre when that centre is within `r` (one feature transform for all
@@ -21,7 +21,9 @@
 //! pixels are merged, smallest first, into the neighbour with which they share the longest
 //! border. Every step is `O(N)` (the merge `O(N log N)`), whatever the number of regions.
 
-use crate::edt::{NO_SITE, distance_transform, feature_transform};
+use relievo_nodes_image::raster::{
+    Connectivity, Grid, NO_SITE, distance_transform, feature_transform, find_root, label_components,
+};
 use relievo_nodes_strokeset::{NO_LAYER, RegionEntry, Regions};
 use relievo_types::Image;
 use schemars::JsonSchema;
@@ -244,28 +246,14 @@ fn neighbours4(i: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
 }
 
 /// 4-connected components of `mask`, numbered from 1 in raster order of their first pixel
-/// (0 off the mask). Returns the map and the number of components.
+/// (0 off the mask), by the raster toolkit's [`label_components`]. Returns the map and the
+/// number of components.
 fn components(mask: &[bool], w: usize, h: usize) -> (Vec<u32>, u32) {
-    let mut comp = vec![0u32; mask.len()];
-    let mut count = 0u32;
-    let mut stack = Vec::new();
-    for s in 0..mask.len() {
-        if !mask[s] || comp[s] != 0 {
-            continue;
-        }
-        count += 1;
-        comp[s] = count;
-        stack.push(s);
-        while let Some(i) = stack.pop() {
-            for j in neighbours4(i, w, h) {
-                if mask[j] && comp[j] == 0 {
-                    comp[j] = count;
-                    stack.push(j);
-                }
-            }
-        }
-    }
-    (comp, count)
+    let c = label_components(
+        Grid::new(mask, w, h).expect("mask is w x h"),
+        Connectivity::Four,
+    );
+    (c.labels, c.count)
 }
 
 /// Segments an edge mask into regions by trapped balls (see the [module
@@ -312,7 +300,7 @@ pub fn trapped_ball(
         let free: Vec<bool> = (0..n).map(|i| !edge[i] && labels[i] == 0).collect();
         let obstacle: Vec<bool> = free.iter().map(|&f| !f).collect();
         // Step 1: ball centres (no obstacle at all: every free pixel is a centre).
-        let d_obst = distance_transform(&obstacle, w, h);
+        let d_obst = distance_transform(Grid::new(&obstacle, w, h).expect("n = w · h"));
         let centre: Vec<bool> = (0..n)
             .map(|i| free[i] && (d_obst[i] == NO_SITE || d_obst[i] > r2))
             .collect();
@@ -322,7 +310,7 @@ pub fn trapped_ball(
             continue;
         }
         // Step 3: dilation back by the ball, through the nearest centre.
-        let (d_c, nearest) = feature_transform(&centre, w, h);
+        let (d_c, nearest) = feature_transform(Grid::new(&centre, w, h).expect("n = w · h"));
         let mut grown = vec![0u32; n];
         let mut area = vec![0usize; count as usize + 1];
         for i in 0..n {
@@ -398,19 +386,6 @@ fn grow(labels: &mut [u32], open: impl Fn(usize) -> bool, w: usize, h: usize, st
     }
 }
 
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    let mut root = x;
-    while parent[root as usize] != root {
-        root = parent[root as usize];
-    }
-    while parent[x as usize] != root {
-        let up = parent[x as usize];
-        parent[x as usize] = root;
-        x = up;
-    }
-    root
-}
-
 /// Merges regions of fewer than `min_area` pixels (by `area`, which counts non-edge pixels),
 /// smallest first (ties: smaller id), into the neighbour sharing the most 4-adjacent pixel
 /// pairs with them (ties: smaller id); repeated while the merged region is still small.
@@ -444,7 +419,7 @@ fn merge_small(labels: &mut [u32], area: &mut [usize], w: usize, h: usize, min_a
         }
         let mut border: HashMap<u32, u64> = HashMap::new();
         for (&nb, &c) in &adj[l as usize] {
-            let r = find(&mut parent, nb);
+            let r = find_root(&mut parent, nb);
             if r != l {
                 *border.entry(r).or_insert(0) += c;
             }
@@ -468,7 +443,7 @@ fn merge_small(labels: &mut [u32], area: &mut [usize], w: usize, h: usize, min_a
         }
     }
     for l in labels.iter_mut() {
-        *l = find(&mut parent, *l);
+        *l = find_root(&mut parent, *l);
     }
 }
 

@@ -26,10 +26,7 @@ fn with_gaps(mask: &[bool], w: usize, h: usize, every: u64) -> Vec<bool> {
             if !mask[y * w + x] {
                 continue;
             }
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            if (s >> 33).is_multiple_of(every) {
+            if (relievo_nodes_image::raster::rng::lcg64(&mut s) >> 33).is_multiple_of(every) {
                 for yy in y.saturating_sub(1)..(y + 2).min(h) {
                     for xx in x.saturating_sub(1)..(x + 2).min(w) {
                         out[yy * w + xx] = false;
