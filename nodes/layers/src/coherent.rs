@@ -1,5 +1,6 @@
 //! The coherent-line opacity RMSE of thesis Table 4.1.
 
+use relievo_nodes_image::raster::{Connectivity, Grid, label_components};
 use serde::Serialize;
 
 /// Per layer (background excluded), `RMSE = Σ_{l=1}^{N} sqrt( Σ_{j=1}^{n_l} (α_{l,j} − ᾱ_l)² / n_l )`
@@ -17,45 +18,15 @@ pub struct CoherentRmse {
 }
 
 /// The 8-connected components of `mask` (row-major `width × height`), each a list of pixel
-/// indices in scan order; components are ordered by their first pixel.
+/// indices in scan order; components are ordered by their first pixel (the raster toolkit's
+/// [`label_components`]).
+///
+/// # Panics
+/// When `mask.len() != width · height`.
 #[must_use]
 pub fn line_components(mask: &[bool], width: usize, height: usize) -> Vec<Vec<usize>> {
-    let mut seen = vec![false; mask.len()];
-    let mut out = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..mask.len() {
-        if !mask[start] || seen[start] {
-            continue;
-        }
-        seen[start] = true;
-        stack.push(start);
-        let mut comp = Vec::new();
-        while let Some(p) = stack.pop() {
-            comp.push(p);
-            let (x, y) = ((p % width) as isize, (p / width) as isize);
-            for dy in -1..=1isize {
-                for dx in -1..=1isize {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if (dx, dy) == (0, 0)
-                        || nx < 0
-                        || ny < 0
-                        || nx as usize >= width
-                        || ny as usize >= height
-                    {
-                        continue;
-                    }
-                    let q = ny as usize * width + nx as usize;
-                    if mask[q] && !seen[q] {
-                        seen[q] = true;
-                        stack.push(q);
-                    }
-                }
-            }
-        }
-        comp.sort_unstable();
-        out.push(comp);
-    }
-    out
+    let mask = Grid::new(mask, width, height).expect("mask is width x height");
+    label_components(mask, Connectivity::Eight).pixel_lists()
 }
 
 /// Table 4.1's metric for each non-background layer. `alphas` is pixel-major with `m` values per
