@@ -22,6 +22,7 @@
 //!
 //! A region whose chains are all one is returned unchanged.
 
+use relievo_nodes_image::raster::{Grid, distance_transform, find_root};
 use std::collections::VecDeque;
 
 /// Parameters of [`split_crossings`].
@@ -150,63 +151,16 @@ fn thin(mask: &[bool], w: usize, h: usize) -> Vec<bool> {
     }
 }
 
-/// Euclidean distance of every mask pixel to the nearest non-mask pixel (exact, by the
-/// separable squared-distance transform of Felzenszwalb & Huttenlocher).
+/// Euclidean distance of every mask pixel to the nearest non-mask pixel (exact: the raster
+/// toolkit's [`distance_transform`], Felzenszwalb & Huttenlocher). The crops have a false
+/// frame, so there is always such a pixel.
 fn distance(mask: &[bool], w: usize, h: usize) -> Vec<f32> {
-    const INF: f64 = 1e20;
-    let mut f = vec![0.0f64; w * h];
-    for (v, &m) in f.iter_mut().zip(mask) {
-        *v = if m { INF } else { 0.0 };
-    }
-    let dt1 = |f: &[f64], out: &mut [f64]| {
-        let n = f.len();
-        let mut v = vec![0usize; n];
-        let mut z = vec![0.0f64; n + 1];
-        let mut k = 0usize;
-        z[0] = f64::NEG_INFINITY;
-        z[1] = f64::INFINITY;
-        let parabola = |q: usize, p: usize| {
-            ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
-        };
-        for q in 1..n {
-            let mut s = parabola(q, v[k]);
-            // z[0] = −∞, so k never goes below 0.
-            while s <= z[k] {
-                k -= 1;
-                s = parabola(q, v[k]);
-            }
-            k += 1;
-            v[k] = q;
-            z[k] = s;
-            z[k + 1] = f64::INFINITY;
-        }
-        k = 0;
-        for (q, o) in out.iter_mut().enumerate() {
-            while z[k + 1] < q as f64 {
-                k += 1;
-            }
-            let d = q as f64 - v[k] as f64;
-            *o = d * d + f[v[k]];
-        }
-    };
-    let mut col = vec![0.0; h];
-    let mut out = vec![0.0; h.max(w)];
-    for x in 0..w {
-        for y in 0..h {
-            col[y] = f[y * w + x];
-        }
-        dt1(&col, &mut out[..h]);
-        for y in 0..h {
-            f[y * w + x] = out[y];
-        }
-    }
-    let mut row = vec![0.0; w];
-    for y in 0..h {
-        row.copy_from_slice(&f[y * w..(y + 1) * w]);
-        dt1(&row, &mut out[..w]);
-        f[y * w..(y + 1) * w].copy_from_slice(&out[..w]);
-    }
-    f.iter().map(|&d| d.sqrt() as f32).collect()
+    let outside: Vec<bool> = mask.iter().map(|&m| !m).collect();
+    let outside = Grid::new(&outside, w, h).expect("mask is w x h");
+    distance_transform(outside)
+        .iter()
+        .map(|&d| (d as f64).sqrt() as f32)
+        .collect()
 }
 
 /// A branch of the axis: its pixels from one end to the other, and the nodes at its ends
@@ -362,13 +316,6 @@ pub fn split_crossings(pixels: &[u32], width: usize, p: &CrossingParams) -> Vec<
     // Pair branches at every node by continuation.
     let nb = g.branches.len();
     let mut parent: Vec<usize> = (0..nb).collect();
-    fn find(parent: &mut [usize], mut x: usize) -> usize {
-        while parent[x] != x {
-            parent[x] = parent[parent[x]];
-            x = parent[x];
-        }
-        x
-    }
     let cos_max = (180.0 - p.max_bend).to_radians().cos();
     for (k, node) in g.nodes.iter().enumerate() {
         let (cx, cy) = {
@@ -417,7 +364,10 @@ pub fn split_crossings(pixels: &[u32], width: usize, p: &CrossingParams) -> Vec<
             }
             taken[i] = true;
             taken[j] = true;
-            let (a, b) = (find(&mut parent, dirs[i].0), find(&mut parent, dirs[j].0));
+            let (a, b) = (
+                find_root(&mut parent, dirs[i].0),
+                find_root(&mut parent, dirs[j].0),
+            );
             parent[a.max(b)] = a.min(b);
         }
     }
@@ -425,7 +375,7 @@ pub fn split_crossings(pixels: &[u32], width: usize, p: &CrossingParams) -> Vec<
     let mut group_of = vec![usize::MAX; nb];
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for bi in 0..nb {
-        let r = find(&mut parent, bi);
+        let r = find_root(&mut parent, bi);
         if group_of[r] == usize::MAX {
             group_of[r] = groups.len();
             groups.push(Vec::new());

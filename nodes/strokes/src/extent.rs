@@ -28,6 +28,7 @@
 //! Everything is measured in opacity or in fractions of the image, never in pixels, so that the
 //! same painting at 256 and 512 px gives the same strokes.
 
+use relievo_nodes_image::raster::find_root;
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, VecDeque};
 
@@ -158,18 +159,6 @@ pub fn persistence_seeds(alpha: &[f32], w: usize, h: usize, p: &SeedParams) -> V
     let mut head = vec![NIL; n];
     let mut tail = vec![NIL; n];
     let mut next = vec![NIL; n];
-    fn find(parent: &mut [u32], mut x: u32) -> u32 {
-        let mut r = x;
-        while parent[r as usize] != r {
-            r = parent[r as usize];
-        }
-        while parent[x as usize] != r {
-            let nx = parent[x as usize];
-            parent[x as usize] = r;
-            x = nx;
-        }
-        r
-    }
     let collect_list = |head: &[u32], next: &[u32], r: u32| {
         let mut v = Vec::new();
         let mut q = head[r as usize];
@@ -193,7 +182,7 @@ pub fn persistence_seeds(alpha: &[f32], w: usize, h: usize, p: &SeedParams) -> V
             if parent[nb] == NIL {
                 continue;
             }
-            let (a, b) = (find(&mut parent, nb as u32), find(&mut parent, q));
+            let (a, b) = (find_root(&mut parent, nb as u32), find_root(&mut parent, q));
             if a == b {
                 continue;
             }

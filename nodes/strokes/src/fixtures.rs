@@ -38,13 +38,7 @@ pub struct Fixture {
     pub strokes: Vec<FixtureStroke>,
 }
 
-fn hash(mut x: u32) -> u32 {
-    x ^= x >> 16;
-    x = x.wrapping_mul(0x7feb_352d);
-    x ^= x >> 15;
-    x = x.wrapping_mul(0x846c_a68b);
-    x ^ (x >> 16)
-}
+use relievo_nodes_image::raster::rng::lowbias32 as hash;
 
 /// Value noise in `[-1, 1]` on a lattice of `cell` units, smooth in between.
 fn value_noise(x: f32, y: f32, cell: f32, seed: u32) -> f32 {

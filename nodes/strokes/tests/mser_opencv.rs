@@ -12,11 +12,10 @@ fn root() -> PathBuf {
 }
 
 fn fnv1a64(bytes: impl IntoIterator<Item = u8>) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
+    let bytes: Vec<u8> = bytes.into_iter().collect();
+    let h = relievo_nodes_image::raster::rng::Fnv1a64::new()
+        .bytes(&bytes)
+        .finish();
     format!("{h:016x}")
 }
 
