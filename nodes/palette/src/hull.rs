@@ -450,10 +450,7 @@ mod tests {
         // nearer) gives the minimum over every face, on a random hull and points around it.
         let mut seed = 12345u64;
         let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
+            (relievo_nodes_image::raster::rng::lcg64(&mut seed) >> 11) as f64 / (1u64 << 53) as f64
         };
         let pts: Vec<V3> = (0..60)
             .map(|_| [0.2 + 0.6 * rnd(), 0.2 + 0.6 * rnd(), 0.2 + 0.6 * rnd()])
