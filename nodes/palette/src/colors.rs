@@ -6,6 +6,9 @@ use rayon::prelude::*;
 use relievo_types::Image;
 use std::sync::OnceLock;
 
+/// Colours per run in [`ColorSet::outside_distances`]'s box test.
+const RUN: usize = 32;
+
 /// sRGB EOTF in `f64` (encoded `[0, 1]` → linear).
 pub(crate) fn srgb_to_linear(c: f64) -> f64 {
     if c <= 0.04045 {
@@ -146,16 +149,59 @@ impl ColorSet {
             .sqrt()
     }
 
+    /// [`Hull::outside_distance`] of every colour, in colour order.
+    ///
+    /// The colours are sorted by code, so a run of [`RUN`] consecutive ones fills a thin box
+    /// of the RGB cube; a run whose bounding box lies inside the hull (a margin far above
+    /// rounding) is all zeros without a per-colour test: the same values as testing every
+    /// colour, for a fraction of the work (most of a painting's colours are deep inside its
+    /// palette's hull).
+    fn outside_distances(&self, hull: &Hull) -> Vec<f64> {
+        let mut d = vec![0.0; self.colors.len()];
+        d.par_chunks_mut(RUN)
+            .zip(self.colors.par_chunks(RUN))
+            .for_each(|(out, run)| {
+                let mut lo = [f64::INFINITY; 3];
+                let mut hi = [f64::NEG_INFINITY; 3];
+                for p in run {
+                    for k in 0..3 {
+                        lo[k] = lo[k].min(p[k]);
+                        hi[k] = hi[k].max(p[k]);
+                    }
+                }
+                let cut = hull.planes_cut_by_box(lo, hi, 1e-9);
+                if cut.as_ref().is_some_and(Vec::is_empty) {
+                    return;
+                }
+                for (o, p) in out.iter_mut().zip(run) {
+                    // Inside the planes the box cuts, inside all: 0, as the full test says.
+                    let outside = cut.as_ref().is_none_or(|cut| {
+                        cut.iter()
+                            .any(|q| q[0] * p[0] + q[1] * p[1] + q[2] * p[2] - q[3] > 0.0)
+                    });
+                    if outside {
+                        *o = hull.outside_distance(*p);
+                    }
+                }
+            });
+        d
+    }
+
+    /// A grid index of the colours for repeated [`ColorSet::nearest_distance`] queries.
+    #[must_use]
+    pub(crate) fn nearest_index(&self) -> NearestIndex {
+        NearestIndex::new(self)
+    }
+
     /// The pixel-weighted `q`-quantile (`q` in `[0, 1]`) of the distances of the pixels
     /// outside `hull` (0 inside), sRGB `[0, 1]` units: unlike the RMS, it sees a colour that
     /// few pixels have but that the hull leaves far outside.
     #[must_use]
     pub fn outside_quantile(&self, hull: &Hull, q: f64) -> f64 {
         let mut d: Vec<(f64, u32)> = self
-            .colors
-            .par_iter()
-            .zip(self.counts.par_iter())
-            .map(|(p, &n)| (hull.outside_distance(*p), n))
+            .outside_distances(hull)
+            .into_iter()
+            .zip(self.counts.iter().copied())
             .collect();
         d.sort_by(|a, b| a.0.total_cmp(&b.0));
         let target = (q.clamp(0.0, 1.0) * self.pixels() as f64).ceil() as u64;
@@ -178,22 +224,117 @@ impl ColorSet {
     #[must_use]
     pub fn rms_outside(&self, hull: &Hull) -> f64 {
         let d2: Vec<f64> = self
-            .colors
-            .par_iter()
-            .zip(self.counts.par_iter())
-            .map(|(p, &n)| {
-                let d = hull.outside_distance(*p);
-                d * d * f64::from(n)
-            })
+            .outside_distances(hull)
+            .into_iter()
+            .zip(&self.counts)
+            .map(|(d, &n)| d * d * f64::from(n))
             .collect();
         let sum: f64 = d2.iter().sum();
         (sum / self.pixels().max(1) as f64).sqrt()
     }
 }
 
+/// The colours of a [`ColorSet`] in the cells of a 16³ grid over the sRGB cube, each cell with
+/// its colours' bounding box: a nearest-colour query measures only the cells whose box is
+/// nearer than the best colour so far, and gives exactly [`ColorSet::nearest_distance`] (the
+/// same squared distances, and a minimum does not depend on the order it is taken in).
+pub(crate) struct NearestIndex {
+    /// Per non-empty cell: its colours' bounding box (lower, upper corner) and the colours.
+    cells: Vec<([f64; 3], [f64; 3], Vec<[f64; 3]>)>,
+}
+
+impl NearestIndex {
+    fn new(set: &ColorSet) -> NearestIndex {
+        let mut grid: Vec<Vec<[f64; 3]>> = vec![Vec::new(); 4096];
+        for p in &set.colors {
+            let q = p.map(|c| ((c.clamp(0.0, 1.0) * 255.0).round() as usize).min(255) >> 4);
+            grid[(q[0] << 8) | (q[1] << 4) | q[2]].push(*p);
+        }
+        let cells = grid
+            .into_iter()
+            .filter(|c| !c.is_empty())
+            .map(|c| {
+                let mut lo = [f64::INFINITY; 3];
+                let mut hi = [f64::NEG_INFINITY; 3];
+                for p in &c {
+                    for k in 0..3 {
+                        lo[k] = lo[k].min(p[k]);
+                        hi[k] = hi[k].max(p[k]);
+                    }
+                }
+                (lo, hi, c)
+            })
+            .collect();
+        NearestIndex { cells }
+    }
+
+    /// [`ColorSet::nearest_distance`] of `v`, exactly.
+    pub(crate) fn nearest_distance(&self, v: [f64; 3]) -> f64 {
+        let v = v.map(|c| c.clamp(0.0, 1.0));
+        let mut order: Vec<(f64, usize)> = self
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(i, (lo, hi, _))| {
+                let g: f64 = (0..3)
+                    .map(|k| {
+                        let e = (lo[k] - v[k]).max(v[k] - hi[k]).max(0.0);
+                        e * e
+                    })
+                    .sum();
+                (g, i)
+            })
+            .collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut best = f64::INFINITY;
+        for (g, i) in order {
+            // A margin far above rounding: a cell this near may still hold the minimum.
+            if g * (1.0 - 1e-9) > best {
+                break;
+            }
+            for p in &self.cells[i].2 {
+                let d = [p[0] - v[0], p[1] - v[1], p[2] - v[2]];
+                best = best.min(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            }
+        }
+        best.sqrt()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_grid_index_finds_the_same_nearest_colour() {
+        let mut seed = 99u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut codes: Vec<[u8; 3]> = (0..3000)
+            .map(|_| [0; 3].map(|_: u8| (rnd() * 255.0) as u8))
+            .collect();
+        codes.sort_unstable();
+        codes.dedup();
+        let set = ColorSet {
+            colors: codes
+                .iter()
+                .map(|c| c.map(|x| f64::from(x) / 255.0))
+                .collect(),
+            counts: vec![1; codes.len()],
+        };
+        let index = set.nearest_index();
+        for _ in 0..500 {
+            let v = [0; 3].map(|_: u8| 1.6 * rnd() - 0.3);
+            assert_eq!(
+                index.nearest_distance(v).to_bits(),
+                set.nearest_distance(v).to_bits()
+            );
+        }
+    }
 
     #[test]
     fn every_8_bit_code_round_trips() {

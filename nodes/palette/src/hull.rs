@@ -321,6 +321,24 @@ impl Hull {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
+    /// The face planes (packed `[n_x, n_y, n_z, d]`) that the axis-aligned box `[lo, hi]`
+    /// does not lie inside by at least `margin` (each plane tested at the box's corner
+    /// farthest along its normal); `None` below 3-D. With a margin far above rounding, a
+    /// point of the box passes every other plane of [`Hull::outside_distance`]'s inside test,
+    /// so it is inside (distance exactly 0) iff it passes the planes returned.
+    pub(crate) fn planes_cut_by_box(&self, lo: V3, hi: V3, margin: f64) -> Option<Vec<[f64; 4]>> {
+        (self.dim == 3).then(|| {
+            self.packed
+                .iter()
+                .filter(|q| {
+                    let far: f64 = (0..3).map(|k| (q[k] * lo[k]).max(q[k] * hi[k])).sum();
+                    far - q[3] > -margin
+                })
+                .copied()
+                .collect()
+        })
+    }
+
     /// Euclidean distance from `p` to the hull (0 inside).
     #[must_use]
     pub fn outside_distance(&self, p: [f64; 3]) -> f64 {

@@ -264,13 +264,14 @@ pub fn simplified_hull(
             // A collapse replaces two vertices by one and keeps the others: each vertex's
             // nearest-colour distance is measured once (by its exact coordinates).
             let mut nearest: HashMap<[u64; 3], f64> = HashMap::new();
+            let index = colors.nearest_index();
             let mut farthest_vertex = |h: &Hull| {
                 h.vertices()
                     .iter()
                     .map(|v| {
                         *nearest
                             .entry(v.map(f64::to_bits))
-                            .or_insert_with(|| colors.nearest_distance(*v))
+                            .or_insert_with(|| index.nearest_distance(*v))
                     })
                     .fold(0.0, f64::max)
             };
