@@ -53,6 +53,14 @@ pub struct SolveParams {
     /// (painted, similar: fewer steps keep more of the nearest-colour start).
     #[schemars(range(min = 1, max = 1_000_000))]
     pub fine_evals: usize,
+    /// Levels whose longer side is above this many pixels get `fine_evals` too, not only the
+    /// finest: a 512 px painting's 256 px level is then solved as a 256 px painting's finest
+    /// level is, and its finer level refines it (without it, that level's 40 evaluations were
+    /// 0.8 s of Starry Night's 512 px solve, a quarter of the graph, and the scores moved by
+    /// less than this figure's noise, see the README's LStroke table). A value at least the
+    /// painting's side gives the former budget (only the finest level).
+    #[schemars(range(min = 1, max = MAX_PIXELS))]
+    pub fine_side: usize,
     /// Quasi-Newton memory (correction pairs).
     #[schemars(range(min = 1, max = 100))]
     pub memory: usize,
@@ -172,6 +180,7 @@ impl Default for SolveParams {
             coarsest_side: 32,
             max_evals: 40,
             fine_evals: 10,
+            fine_side: 192,
             memory: 5,
             ftol: 1e-7,
             pgtol: 1e-6,
@@ -463,8 +472,9 @@ pub fn solve(input: &SolveInput<'_>, params: &SolveParams) -> Result<SolveOutput
         );
         let budget = if prev.is_none() {
             4 * params.max_evals
-        } else if li == 0 && !params.preview {
-            // The full resolution (a preview's last level is a coarse one: `max_evals`).
+        } else if !params.preview && (li == 0 || l.width.max(l.height) > params.fine_side) {
+            // The full resolution and the levels near it (a preview's last level is a coarse
+            // one: `max_evals`).
             params.fine_evals
         } else {
             params.max_evals
