@@ -61,10 +61,6 @@ pub struct CollectParams {
     /// `Grow` with `crossings`: a branch chain shorter than this fraction of the painting's
     /// longer side is no stroke of its own (brush fibres at a stroke's end are short).
     pub min_chain: f64,
-    /// `Grow` with `crossings`: nor is a chain shorter than this many of its local half widths
-    /// (a stub as long as it is wide is the end of a stroke, not one of its own).
-    #[schemars(range(min = 0))]
-    pub min_chain_widths: f32,
     /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
     /// kept stroke of its layer (nested MSER regions: the most stable is kept).
     #[schemars(range(min = 0, max = 1))]
@@ -86,7 +82,6 @@ impl Default for CollectParams {
             crossings: true,
             max_bend: 40.0,
             min_chain: 0.15,
-            min_chain_widths: 3.0,
             max_overlap: 0.2,
             min_area: 30,
         }
@@ -109,7 +104,6 @@ impl CollectParams {
             crossings: self.crossings.then(|| CrossingParams {
                 max_bend: self.max_bend,
                 min_pixels: (self.min_chain * side) as f32,
-                min_length: self.min_chain_widths,
                 ..CrossingParams::default()
             }),
         }

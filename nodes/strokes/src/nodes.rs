@@ -311,12 +311,6 @@ impl Node for Collect {
                 ] {
                     check_unit(name, v)?;
                 }
-                if !(params.min_chain_widths.is_finite() && params.min_chain_widths >= 0.0) {
-                    return Err(NodeError::msg(format!(
-                        "`min_chain_widths` must be a finite number ≥ 0, not {}",
-                        params.min_chain_widths
-                    )));
-                }
                 if !(params.max_bend.is_finite() && (0.0..=180.0).contains(&params.max_bend)) {
                     return Err(NodeError::msg(format!(
                         "`max_bend` must be in [0, 180] degrees, not {}",
