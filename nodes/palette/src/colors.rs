@@ -240,8 +240,12 @@ impl ColorSet {
 /// same squared distances, and a minimum does not depend on the order it is taken in).
 pub(crate) struct NearestIndex {
     /// Per non-empty cell: its colours' bounding box (lower, upper corner) and the colours.
-    cells: Vec<([f64; 3], [f64; 3], Vec<[f64; 3]>)>,
+    cells: Vec<Cell>,
 }
+
+/// A grid cell of [`NearestIndex`]: its colours' bounding box (lower, upper corner) and the
+/// colours.
+type Cell = ([f64; 3], [f64; 3], Vec<[f64; 3]>);
 
 impl NearestIndex {
     fn new(set: &ColorSet) -> NearestIndex {
