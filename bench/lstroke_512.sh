@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Whole LStroke graph (graphs/lstroke.ron) on the three 512 px bench paintings, cold cache each
-# time: wall time and peak memory per painting (GNU time). Target: under 5 s per painting.
+# time: wall time and peak memory per painting (GNU time). Target: under 3 s per painting on 2 cores.
 # Usage: bash bench/lstroke_512.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
