@@ -5,7 +5,7 @@
 //! region merging (`nodes/segment`, which reads the tangents across region borders), so that
 //! neither family compiles the other.
 
-use crate::raster::Grid;
+use crate::raster::grid::Grid;
 use rayon::prelude::*;
 use relievo_types::{FlowField, Image};
 use thiserror::Error;

@@ -33,31 +33,6 @@ pub struct Grid<'a, T> {
 }
 
 impl<'a, T> Grid<'a, T> {
-    /// A view of `data` as `width × height`.
-    ///
-    /// # Errors
-    /// [`GridError`] when `data.len() != width · height`.
-    pub fn new(data: &'a [T], width: usize, height: usize) -> Result<Self, GridError> {
-        check(data.len(), width, height)?;
-        Ok(Grid {
-            data,
-            width,
-            height,
-        })
-    }
-
-    /// Columns.
-    #[must_use]
-    pub fn width(&self) -> usize {
-        self.width
-    }
-
-    /// Rows.
-    #[must_use]
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
     /// Number of pixels, `width · height`.
     #[must_use]
     pub fn len(&self) -> usize {
@@ -112,31 +87,6 @@ pub struct GridMut<'a, T> {
 }
 
 impl<'a, T> GridMut<'a, T> {
-    /// A mutable view of `data` as `width × height`.
-    ///
-    /// # Errors
-    /// [`GridError`] when `data.len() != width · height`.
-    pub fn new(data: &'a mut [T], width: usize, height: usize) -> Result<Self, GridError> {
-        check(data.len(), width, height)?;
-        Ok(GridMut {
-            data,
-            width,
-            height,
-        })
-    }
-
-    /// Columns.
-    #[must_use]
-    pub fn width(&self) -> usize {
-        self.width
-    }
-
-    /// Rows.
-    #[must_use]
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
     /// A shared view of the same raster.
     #[must_use]
     pub fn as_grid(&self) -> Grid<'_, T> {
@@ -170,6 +120,41 @@ impl<'a, T> GridMut<'a, T> {
         &mut self.data[y * self.width..(y + 1) * self.width]
     }
 }
+
+/// The checked constructor and the size accessors of both views.
+macro_rules! view_basics {
+    ($name:ident $(, $m:ident)?) => {
+        impl<'a, T> $name<'a, T> {
+            /// A view of `data` as `width × height`.
+            ///
+            /// # Errors
+            /// [`GridError`] when `data.len() != width · height`.
+            pub fn new(data: &'a $($m)? [T], width: usize, height: usize) -> Result<Self, GridError> {
+                check(data.len(), width, height)?;
+                Ok($name {
+                    data,
+                    width,
+                    height,
+                })
+            }
+
+            /// Columns.
+            #[must_use]
+            pub fn width(&self) -> usize {
+                self.width
+            }
+
+            /// Rows.
+            #[must_use]
+            pub fn height(&self) -> usize {
+                self.height
+            }
+        }
+    };
+}
+
+view_basics!(Grid);
+view_basics!(GridMut, mut);
 
 #[cfg(test)]
 mod tests {

@@ -16,7 +16,7 @@
 pub mod boxsum;
 pub mod components;
 pub mod distance;
-mod grid;
+pub mod grid;
 pub mod rng;
 
 pub use crate::gradient::sobel;
