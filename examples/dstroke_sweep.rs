@@ -9,7 +9,7 @@
 //! the predicted / true stroke counts, and the mean time of each stage.
 //!
 //! Keys: `tb.threshold`, `tb.radii` (`2+1`), `tb.min_area`, `tb.color_step`, `tb.weak`,
-//! `merge` (0/1), `merge.threshold`, `merge.min_share`, `merge.contrast`, `background` (0/1),
+//! `merge` (0/1), `merge.threshold`, `merge.min_share`, `merge.contrast`, `merge.split`, `merge.split_max`, `merge.band`, `background` (0/1),
 //! `gaps` (0/1), `hard` (1: binary strokes instead of the guided filter), `edges=truth`
 //! (the true label map's one-sided boundaries in place of the net).
 use relievo_nodes_image::io::{ChannelMode, DecodeOptions, load};
@@ -64,6 +64,9 @@ fn parse(spec: &str) -> Config {
             "merge.contrast" => c.merge.contrast = f(),
             "merge.color_step" => c.merge.color_step = f(),
             "merge.step_share" => c.merge.step_share = f(),
+            "merge.split" => c.merge.split = f(),
+            "merge.split_max" => c.merge.split_max = f(),
+            "merge.band" => c.merge.band = v.parse().expect("band"),
             "background" => c.merge.background = b(),
             "gaps" => c.merge.gaps = b(),
             "soft.radius" => c.soft.radius = v.parse().expect("radius"),

@@ -5,6 +5,8 @@
 //!   `segment.trapped_ball`.
 //! - [`merge`]: the trapped-ball regions merged on their adjacency graph by a learned
 //!   affinity, and the background (paper, canvas) removed, node `segment.merge`.
+//! - [`split`]: regions cut where their colours fall into well-separated paints (before
+//!   merging, in `segment.merge`'s `split`).
 //! - [`guided`]: He et al.'s guided filter, grey and colour guides, `O(N)` box filters.
 //! - [`soft_segment`]: painting + hard labels → [`relievo_types::StrokeSet`] with soft alphas,
 //!   node `segment.soft_guided`.
@@ -16,6 +18,7 @@ pub mod guided;
 pub mod merge;
 pub mod nodes;
 pub mod soft;
+pub mod split;
 pub mod trapped_ball;
 
 pub use guided::{ColorGuide, box_sum, box_sum_rows, guided_filter_color, guided_filter_gray};
@@ -25,6 +28,7 @@ pub use merge::{
 };
 pub use nodes::register;
 pub use soft::{GuideSpace, SoftParams, hard_strokes, soft_segment};
+pub use split::split_by_paint;
 pub use trapped_ball::{
     SegmentError, TrappedBallParams, edge_mask, edge_mask_hysteresis, fuse_color_edges,
     labels_to_regions, one_sided_boundaries, regions_to_labels, trapped_ball,

@@ -157,6 +157,21 @@ pub struct MergeParams {
     /// See `color_step`.
     #[schemars(range(min = 0, max = 1))]
     pub step_share: f32,
+    /// Split regions by their paints before merging (beyond the thesis; 0 = off): a region
+    /// whose colours (CIELAB, smoothed over a box of one pixel per 256 px of the painting)
+    /// fall into two groups whose means are at least this ΔE apart, and apart by at least
+    /// four times their spread (two flat paints, not a gradient or brush texture), is cut
+    /// in two along them, the parts again (three levels at most), pieces under `min_share`
+    /// joining a neighbour. The cuts count as colour steps for `step_share`: they are not
+    /// merged back by affinity. Neighbouring strokes of near paints the edge net does not
+    /// separate come apart this way (`split_by_paint`).
+    #[schemars(range(min = 0))]
+    pub split: f32,
+    /// Groups further apart than this ΔE are not split (see `split`): a strong colour step
+    /// the edge net does not mark is rarely a boundary between strokes (ink over ink where
+    /// calligraphy strokes cross).
+    #[schemars(range(min = 0))]
+    pub split_max: f32,
 }
 
 impl Default for MergeParams {
@@ -174,6 +189,8 @@ impl Default for MergeParams {
             contrast: 0.0,
             color_step: 0.01,
             step_share: 0.5,
+            split: 0.0,
+            split_max: 10.0,
         }
     }
 }
@@ -1066,16 +1083,32 @@ pub fn merge_regions(
     if let Some(bg) = background_model {
         bg.check("the background model", REGION_FEATURES.len())?;
     }
-    let mut rag = Rag::new(painting, edges, labels, p.band)?;
-    if p.merge && p.color_step > 0.0 {
-        let none = vec![false; labels.len()];
-        rag.count_steps(
+    let total = (painting.width() * painting.height()) as f64;
+    let split = p.merge && p.split > 0.0;
+    let (labels, cut) = if split {
+        crate::split::split_by_paint(
+            painting,
             labels,
-            &crate::trapped_ball::fuse_color_edges(&none, painting, p.color_step),
-        );
+            p.split,
+            p.split_max,
+            (f64::from(min_share) * total) as usize,
+        )
+    } else {
+        (labels.to_vec(), Vec::new())
+    };
+    let labels = &labels[..];
+    let mut rag = Rag::new(painting, edges, labels, p.band)?;
+    if p.merge && (p.color_step > 0.0 || split) {
+        let mut steps = vec![false; labels.len()];
+        if p.color_step > 0.0 {
+            steps = crate::trapped_ball::fuse_color_edges(&steps, painting, p.color_step);
+        }
+        for (s, &c) in steps.iter_mut().zip(&cut) {
+            *s |= c;
+        }
+        rag.count_steps(labels, &steps);
         rag.step_gate = f64::from(p.step_share);
     }
-    let total = (painting.width() * painting.height()) as f64;
     merge_greedy_gated(
         &mut rag,
         &p.affinity,
@@ -1205,7 +1238,7 @@ pub fn paper_gaps(painting: &Image, labels: &mut [u32]) {
 }
 
 /// Renumbers nonzero labels `1..=n` in raster order of first appearance; 0 stays 0.
-fn renumber_keep_zero(labels: &[u32]) -> Vec<u32> {
+pub(crate) fn renumber_keep_zero(labels: &[u32]) -> Vec<u32> {
     let mut map: HashMap<u32, u32> = HashMap::new();
     labels
         .iter()

@@ -414,7 +414,13 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 /// Merges regions of fewer than `min_area` pixels (by `area`, which counts non-edge pixels),
 /// smallest first (ties: smaller id), into the neighbour sharing the most 4-adjacent pixel
 /// pairs with them (ties: smaller id); repeated while the merged region is still small.
-fn merge_small(labels: &mut [u32], area: &mut [usize], w: usize, h: usize, min_area: usize) {
+pub(crate) fn merge_small(
+    labels: &mut [u32],
+    area: &mut [usize],
+    w: usize,
+    h: usize,
+    min_area: usize,
+) {
     let m = area.len();
     let mut adj: Vec<HashMap<u32, u64>> = vec![HashMap::new(); m];
     for y in 0..h {
