@@ -34,15 +34,17 @@ const FLOORS: [(&str, f64, f64); 4] = [
 
 /// What `relievo bench-strokes --count 2 --graph graphs/dstroke.ron` printed (mIoU, F1@0.5),
 /// in the order of `FLOORS`, on the FORMAT 3 sets (strokes blended in sRGB values), with the
-/// painting's colour steps in trapped ball and the merge gate along them (`color_step`).
-/// Before them the same samples measured 0.850/0.828, 0.819/0.854, 0.398/0.345,
+/// painting's colour steps in trapped ball and the merge gate along them (`color_step`) and
+/// regions split by their paints (`segment.merge` `split: 2.0`; without it painted similar
+/// measured 0.297/0.192, the other sets as now). Before the colour steps the same samples
+/// measured 0.850/0.828, 0.819/0.854, 0.398/0.345,
 /// 0.156/0.109; on the FORMAT 2 sets (linear-light blend) 0.848/0.829, 0.798/0.788,
 /// 0.443/0.409, 0.241/0.183.
 const MEASURED: [(f64, f64); 4] = [
     (0.852, 0.828),
     (0.821, 0.841),
     (0.423, 0.355),
-    (0.297, 0.192),
+    (0.329, 0.207),
 ];
 
 #[test]
