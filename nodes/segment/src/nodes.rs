@@ -128,6 +128,8 @@ impl Node for Merge {
     const VERSION: u32 = 2;
     const DOC: &'static str = "Strokes kept whole: trapped-ball regions merged on their \
         adjacency graph, and the background removed (DStroke beyond the thesis).\n\
+        With `split` above 0, regions whose colours fall into two flat paints are first cut \
+        along them (`split_by_paint`), and the cuts are not merged back by affinity. \
         Adjacent regions are merged, most affine pair first, while a logistic affinity of \
         the pair (edge-net probability along the shared boundary, colour of bands on either \
         side, texture, texture flow, shape) is at least `threshold`; specks under \
