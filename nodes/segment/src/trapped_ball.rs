@@ -389,7 +389,13 @@ fn grow(labels: &mut [u32], open: impl Fn(usize) -> bool, w: usize, h: usize, st
 /// Merges regions of fewer than `min_area` pixels (by `area`, which counts non-edge pixels),
 /// smallest first (ties: smaller id), into the neighbour sharing the most 4-adjacent pixel
 /// pairs with them (ties: smaller id); repeated while the merged region is still small.
-fn merge_small(labels: &mut [u32], area: &mut [usize], w: usize, h: usize, min_area: usize) {
+pub(crate) fn merge_small(
+    labels: &mut [u32],
+    area: &mut [usize],
+    w: usize,
+    h: usize,
+    min_area: usize,
+) {
     let m = area.len();
     let mut adj: Vec<HashMap<u32, u64>> = vec![HashMap::new(); m];
     for y in 0..h {
