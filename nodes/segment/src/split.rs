@@ -14,6 +14,7 @@
 //! the pieces are 4-connected components, and pieces under `min_area` join the neighbour
 //! with which they share the longest border.
 
+use relievo_nodes_image::raster::{Connectivity, Grid, label_components_by};
 use relievo_types::Image;
 
 /// A cut is kept when the two groups' mean colours are at least this many times their pooled
@@ -95,31 +96,21 @@ pub fn split_by_paint(
         .iter()
         .map(|&l| if was_cut[l as usize] { 0 } else { l })
         .collect();
-    let mut count = max as u32;
-    let mut stack = Vec::new();
-    for s in 0..n {
-        if piece[s] != 0 || labels[s] == 0 {
-            continue;
-        }
-        count += 1;
-        piece[s] = count;
-        stack.push(s);
-        while let Some(i) = stack.pop() {
-            let (x, y) = (i % w, i / w);
-            let nb = [
-                (y > 0).then(|| i - w),
-                (x > 0).then(|| i - 1),
-                (x + 1 < w).then(|| i + 1),
-                (y + 1 < h).then(|| i + w),
-            ];
-            for j in nb.into_iter().flatten() {
-                if piece[j] == 0 && labels[j] != 0 && key(j) == key(i) {
-                    piece[j] = count;
-                    stack.push(j);
-                }
-            }
+    let cut: Vec<Option<_>> = (0..n)
+        .map(|i| (piece[i] == 0 && labels[i] != 0).then(|| key(i)))
+        .collect();
+    let comps = label_components_by(
+        Grid::new(&cut, w, h).expect("labels are w x h"),
+        Connectivity::Four,
+        Option::is_some,
+        |a, b| a == b,
+    );
+    for (p, &c) in piece.iter_mut().zip(&comps.labels) {
+        if c != 0 {
+            *p = max as u32 + c;
         }
     }
+    let count = max as u32 + comps.count;
     // Only the small pieces of a cut merge into a neighbour here (the uncut regions are
     // as trapped ball left them; specks are `segment.merge`'s `min_share` at the end).
     let mut area = vec![0usize; count as usize + 1];
