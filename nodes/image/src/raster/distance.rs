@@ -164,12 +164,7 @@ mod tests {
             (8, 8, 1000),
         ] {
             let site: Vec<bool> = (0..w * h)
-                .map(|_| {
-                    state = state
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    (state >> 33).is_multiple_of(density)
-                })
+                .map(|_| (crate::raster::rng::lcg64(&mut state) >> 33).is_multiple_of(density))
                 .collect();
             let (d, idx) = feature_transform(Grid::new(&site, w, h).unwrap());
             assert_eq!(d, brute(&site, w, h), "{w}x{h}");
