@@ -181,6 +181,7 @@ fn run_variant(s: &Sample, v: &Variant) -> StrokeSet {
             spur: v.spur,
             ..CrossingParams::default()
         }),
+        shape: None,
     };
     collect_grown(
         &regions,
@@ -225,6 +226,7 @@ fn probe(s: &Sample) -> StrokeSet {
         min_area: 20,
         max_area: w * h,
         crossings: None,
+        shape: None,
     };
     collect_grown(
         &regions,

@@ -4,6 +4,7 @@
 use crate::crossing::{CrossingParams, split_crossings};
 use crate::extent::{ExtentParams, LayerStroke, grow_to_extent, with_lines};
 use crate::regions::{NO_LAYER, Regions};
+use crate::shape::{ShapeParams, split_by_shape};
 use relievo_types::{Image, Stroke, StrokeSet};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -61,6 +62,20 @@ pub struct CollectParams {
     /// `Grow` with `crossings`: a branch chain shorter than this fraction of the painting's
     /// longer side is no stroke of its own (brush fibres at a stroke's end are short).
     pub min_chain: f64,
+    /// `Grow`: split large strokes by their shape ([`crate::shape`]): where strokes of one
+    /// layer touch or overlap with no opacity valley between them, the distance-map
+    /// watershed cuts their union at its necks. Off by default: on `relievo bench-strokes`
+    /// (256 px, 8 per set) it did not raise the painted sets (see the README).
+    pub shape_split: bool,
+    /// `Grow` with `shape_split`: only strokes larger than this fraction of the painting's
+    /// pixels are split.
+    pub split_above: f64,
+    /// `Grow` with `shape_split`: a bulge is a stroke of its own when its half width rises at
+    /// least this fraction of itself above the neck joining it to the rest (`0 < · < 1`).
+    pub split_depth: f32,
+    /// `Grow` with `shape_split`: a split is kept only if every part has at least this
+    /// fraction of the painting's pixels.
+    pub split_min_part: f64,
     /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
     /// kept stroke of its layer (nested MSER regions: the most stable is kept).
     #[schemars(range(min = 0, max = 1))]
@@ -82,6 +97,10 @@ impl Default for CollectParams {
             crossings: true,
             max_bend: 40.0,
             min_chain: 0.15,
+            shape_split: false,
+            split_above: 0.01,
+            split_depth: 0.4,
+            split_min_part: 2e-3,
             max_overlap: 0.2,
             min_area: 30,
         }
@@ -105,6 +124,11 @@ impl CollectParams {
                 max_bend: self.max_bend,
                 min_pixels: (self.min_chain * side) as f32,
                 ..CrossingParams::default()
+            }),
+            shape: self.shape_split.then(|| ShapeParams {
+                min_region: area_px(self.split_above, width * height),
+                depth: self.split_depth,
+                min_part: area_px(self.split_min_part, width * height),
             }),
         }
     }
@@ -243,6 +267,9 @@ pub struct GrownParams {
     pub max_area: usize,
     /// Split strokes of one layer that cross ([`crate::crossing`]); `None`: no splitting.
     pub crossings: Option<CrossingParams>,
+    /// Split large strokes by their shape ([`crate::shape`]), after the crossing split;
+    /// `None`: no splitting.
+    pub shape: Option<ShapeParams>,
 }
 
 /// Turns the seed regions of every layer into whole strokes ([`crate::extent`]): per layer
@@ -294,10 +321,16 @@ pub fn collect_grown(
             if s.hard.len() < p.min_area.max(1) || s.hard.len() > p.max_area {
                 continue;
             }
-            let parts = match &p.crossings {
+            let mut parts = match &p.crossings {
                 Some(c) => split_crossings(&s.hard, w, c),
                 None => vec![s.hard.clone()],
             };
+            if let Some(sp) = &p.shape {
+                parts = parts
+                    .into_iter()
+                    .flat_map(|part| split_by_shape(&part, w, sp))
+                    .collect();
+            }
             let several = parts.len() > 1;
             for hard in parts {
                 if hard.len() < p.min_area.max(1) {

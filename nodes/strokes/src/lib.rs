@@ -16,6 +16,7 @@ pub mod fixtures;
 pub mod mser;
 pub mod mser_coherent;
 pub mod nodes;
+pub mod shape;
 
 pub use relievo_nodes_strokeset::{folder, overlay, regions};
 
@@ -32,3 +33,4 @@ pub use mser::{MserError, MserParams, Polarity, Region, mser};
 pub use mser_coherent::{CoherentMserParams, CoverageTerm, Select, mser_coherent};
 pub use nodes::register;
 pub use regions::{NO_LAYER, RegionEntry, Regions};
+pub use shape::{ShapeParams, split_by_shape};

@@ -308,6 +308,8 @@ impl Node for Collect {
                     ("min_stroke", params.min_stroke),
                     ("max_stroke", params.max_stroke),
                     ("min_chain", params.min_chain),
+                    ("split_above", params.split_above),
+                    ("split_min_part", params.split_min_part),
                 ] {
                     check_unit(name, v)?;
                 }
@@ -315,6 +317,14 @@ impl Node for Collect {
                     return Err(NodeError::msg(format!(
                         "`max_bend` must be in [0, 180] degrees, not {}",
                         params.max_bend
+                    )));
+                }
+                if params.shape_split
+                    && !(params.split_depth > 0.0 && params.split_depth < 1.0)
+                {
+                    return Err(NodeError::msg(format!(
+                        "`split_depth` must be in (0, 1), not {}",
+                        params.split_depth
                     )));
                 }
                 let (w, h) = (stack.width, stack.height);
