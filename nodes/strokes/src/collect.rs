@@ -64,8 +64,15 @@ pub struct CollectParams {
     pub min_chain: f64,
     /// `Grow`: split large strokes by their shape ([`crate::shape`]): where strokes of one
     /// layer touch or overlap with no opacity valley between them, the distance-map
-    /// watershed cuts their union at its necks. Off by default: on `relievo bench-strokes`
-    /// (256 px, 8 per set) it did not raise the painted sets (see the README).
+    /// watershed cuts their union at its necks. Off by default: measured on
+    /// `relievo bench-strokes` (256 px, 8 per set, seeds 2019 and 7) with the `split_*`
+    /// defaults, it raises the painted sets by about 0.02 mIoU and F1@0.5 (distinct palette
+    /// 0.407 / 0.236 → 0.426 / 0.257 and 0.381 / 0.224 → 0.399 / 0.239; 7 % more strokes),
+    /// but costs the calligraphy up to 0.01 (one ink F1@0.5 0.757 → 0.745 at seed 7): a
+    /// brush that pauses at a turn leaves a bulge there, and the split cuts the stroke at
+    /// the turn. Lower `split_depth` / `split_above` / `split_min_part` split more (depth
+    /// 0.2, above 4·10⁻³, parts 10⁻³: distinct palette 0.461 / 0.278, 353 strokes for 232)
+    /// and cost the calligraphy far more (distinct colours 0.875 / 0.805 → 0.808 / 0.716).
     pub shape_split: bool,
     /// `Grow` with `shape_split`: only strokes larger than this fraction of the painting's
     /// pixels are split.
@@ -76,6 +83,12 @@ pub struct CollectParams {
     /// `Grow` with `shape_split`: a split is kept only if every part has at least this
     /// fraction of the painting's pixels.
     pub split_min_part: f64,
+    /// `Grow` with `shape_split`: a split is kept only if every part's half width is at least
+    /// this fraction of the widest part's (a stroke pressed harder at its head is one stroke;
+    /// `0`: any). Measured: 0.6 and 0.75 cost the painted sets more than they spare the
+    /// calligraphy.
+    #[schemars(range(min = 0, max = 1))]
+    pub split_width_ratio: f32,
     /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
     /// kept stroke of its layer (nested MSER regions: the most stable is kept).
     #[schemars(range(min = 0, max = 1))]
@@ -99,8 +112,9 @@ impl Default for CollectParams {
             min_chain: 0.15,
             shape_split: false,
             split_above: 0.01,
-            split_depth: 0.4,
+            split_depth: 0.6,
             split_min_part: 2e-3,
+            split_width_ratio: 0.0,
             max_overlap: 0.2,
             min_area: 30,
         }
@@ -129,6 +143,7 @@ impl CollectParams {
                 min_region: area_px(self.split_above, width * height),
                 depth: self.split_depth,
                 min_part: area_px(self.split_min_part, width * height),
+                min_width_ratio: self.split_width_ratio,
             }),
         }
     }

@@ -1,7 +1,7 @@
 //! LStroke's region extraction (thesis §4.2): MSER (OpenCV-exact) and the modified MSER on
 //! layer opacity (Eq. 4.10/4.11), stroke seeds grown to their extent, crossing strokes split,
-//! and regions collected into a stroke set; nodes `strokes.mser`, `strokes.mser_coherent`,
-//! `strokes.collect`.
+//! optionally large strokes split by their shape, and regions collected into a stroke set;
+//! nodes `strokes.mser`, `strokes.mser_coherent`, `strokes.collect`.
 //!
 //! The stroke-set folder format (`strokes.save` / `strokes.load`), the overlay and
 //! [`Regions`] live in `relievo-nodes-strokeset`; they are re-exported here at their old

@@ -257,7 +257,7 @@ relievo_node::outputs! {
 pub struct Collect;
 impl Node for Collect {
     const KIND: &'static str = "strokes.collect";
-    const VERSION: u32 = 3;
+    const VERSION: u32 = 4;
     const DOC: &'static str = "Turns the regions of every layer into the stroke set: per stroke an \
         id, its layer, the layer's palette colour, bounding box, soft alpha (the layer's opacity \
         on the stroke) and hard mask (the label map; upper layers over lower ones). `mode: Grow` \
@@ -310,6 +310,7 @@ impl Node for Collect {
                     ("min_chain", params.min_chain),
                     ("split_above", params.split_above),
                     ("split_min_part", params.split_min_part),
+                    ("split_width_ratio", f64::from(params.split_width_ratio)),
                 ] {
                     check_unit(name, v)?;
                 }

@@ -13,11 +13,13 @@
 //!    another by a neck of half width `r` has dynamic `R − r`; a wiggle or a crossing of one
 //!    stroke of half width `r` has a dynamic of a fraction of `r`, so it is not a marker.
 //!    Relative depths are absolute depths of `ln d`, so this is [`persistence_seeds`] on
-//!    `ln d` (normalised into `[0, 1]`).
+//!    `ln d` (normalised into `[0, 1]`); a bulge smaller than half of `min_part` pixels above
+//!    its saddle is no marker.
 //! 3. **Watershed** on `−d` from the markers ([`grow_to_extent`]): pixels are taken in order
 //!    of decreasing `d`, so part boundaries lie on the necks.
-//! 4. The split is kept only if every part is stroke-like: at least `min_part` pixels.
-//!    Otherwise the region stays whole.
+//! 4. The split is kept only if every part is stroke-like: at least `min_part` pixels, and
+//!    a half width at least `min_width_ratio` of the widest part's. Otherwise the region
+//!    stays whole.
 //!
 //! The caller gives every size in pixels of the painting it scaled (`strokes.collect` takes
 //! fractions of the painting).
@@ -34,6 +36,10 @@ pub struct ShapeParams {
     pub depth: f32,
     /// Least size of every part of a kept split, in pixels.
     pub min_part: usize,
+    /// Least half width of every part of a kept split, as a fraction of the widest part's
+    /// (`0`: any). Strokes of one brush have about one width; a stroke pressed harder at its
+    /// head is one stroke.
+    pub min_width_ratio: f32,
 }
 
 /// The parts of the region `pixels` (sorted row-major indices of a `width`-wide image): the
@@ -84,7 +90,9 @@ pub fn split_by_shape(pixels: &[u32], width: usize, p: &ShapeParams) -> Vec<Vec<
         &SeedParams {
             extent: 0.0,
             persistence,
-            seed_area: 1,
+            // A bulge smaller than half a part is no stroke of its own (and would veto the
+            // split below): not a marker.
+            seed_area: (p.min_part / 2).max(1),
         },
     );
     if seeds.len() < 2 {
@@ -104,6 +112,17 @@ pub fn split_by_shape(pixels: &[u32], width: usize, p: &ShapeParams) -> Vec<Vec<
         },
     );
     if grown.len() < 2 || grown.iter().any(|s| s.hard.len() < p.min_part.max(1)) {
+        return whole();
+    }
+    let half_width = |s: &crate::extent::LayerStroke| {
+        (s.hard.iter().map(|&l| d2[l as usize]).max().unwrap_or(0) as f64).sqrt()
+    };
+    let widths: Vec<f64> = grown.iter().map(half_width).collect();
+    let widest = widths.iter().copied().fold(0.0, f64::max);
+    if widths
+        .iter()
+        .any(|&r| r < f64::from(p.min_width_ratio) * widest)
+    {
         return whole();
     }
     let mut parts: Vec<Vec<u32>> = grown
@@ -141,6 +160,7 @@ mod tests {
             min_region: n / 200,
             depth: 0.4,
             min_part: n / 500,
+            min_width_ratio: 0.0,
         }
     }
 
@@ -167,6 +187,22 @@ mod tests {
             let (a, b) = (parts[0].len() as f64, parts[1].len() as f64);
             assert!((a - b).abs() < 0.1 * (a + b), "{a} vs {b}");
         }
+    }
+
+    #[test]
+    fn a_thin_tail_off_a_wide_head_is_kept_whole_by_the_width_ratio() {
+        let side = 128usize;
+        let s = side as f64;
+        // A disc of radius 0.2·side with a bar of half width 0.05·side: widths 1 : 4.
+        let pixels = raster(side, side, |x, y| {
+            ((x - 0.3 * s).powi(2) + (y - 0.5 * s).powi(2)).sqrt() < 0.2 * s
+                || ((y - 0.5 * s).abs() < 0.05 * s && x > 0.3 * s && x < 0.95 * s)
+                || ((x - 0.85 * s).powi(2) + (y - 0.5 * s).powi(2)).sqrt() < 0.1 * s
+        });
+        let mut p = params(side * side);
+        assert_eq!(split_by_shape(&pixels, side, &p).len(), 2);
+        p.min_width_ratio = 0.6;
+        assert_eq!(split_by_shape(&pixels, side, &p).len(), 1);
     }
 
     #[test]
@@ -214,6 +250,7 @@ mod tests {
         p.min_region = pixels.len();
         assert_eq!(split_by_shape(&pixels, side, &p).len(), 1);
         p.min_region = 0;
+        assert_eq!(split_by_shape(&pixels, side, &p).len(), 2);
         p.min_part = pixels.len() / 2 + 1;
         assert_eq!(split_by_shape(&pixels, side, &p).len(), 1);
     }
