@@ -320,9 +320,7 @@ impl Node for Collect {
                         params.max_bend
                     )));
                 }
-                if params.shape_split
-                    && !(params.split_depth > 0.0 && params.split_depth < 1.0)
-                {
+                if params.shape_split && !(params.split_depth > 0.0 && params.split_depth < 1.0) {
                     return Err(NodeError::msg(format!(
                         "`split_depth` must be in (0, 1), not {}",
                         params.split_depth

@@ -70,7 +70,12 @@ pub fn split_by_shape(pixels: &[u32], width: usize, p: &ShapeParams) -> Vec<Vec<
     let d2 = distance_transform(Grid::new(&outside, bw, bh).expect("sizes agree"));
     // ln d normalised into (0, 1]: inside pixels have d ≥ 1, so ln d ≥ 0; a small offset
     // keeps the rim (d = 1) inside the flooding's extent.
-    let max_d2 = pixels.iter().map(|&q| d2[local(q)]).max().unwrap_or(1).max(1);
+    let max_d2 = pixels
+        .iter()
+        .map(|&q| d2[local(q)])
+        .max()
+        .unwrap_or(1)
+        .max(1);
     let span = 0.5 * (max_d2 as f64).ln() + 1.0;
     let field: Vec<f32> = (0..bw * bh)
         .map(|i| {
@@ -219,7 +224,12 @@ mod tests {
             });
             assert!(pixels.len() > side * side / 50);
             let parts = split_by_shape(&pixels, side, &params(side * side));
-            assert_eq!(parts.len(), 1, "{side} px: {:?}", parts.iter().map(Vec::len).collect::<Vec<_>>());
+            assert_eq!(
+                parts.len(),
+                1,
+                "{side} px: {:?}",
+                parts.iter().map(Vec::len).collect::<Vec<_>>()
+            );
             assert_eq!(parts[0], pixels);
         }
     }
@@ -244,7 +254,9 @@ mod tests {
         let pixels = raster(side, side, |x, y| {
             let d1 = ((x - 0.3 * s).powi(2) + (y - 0.5 * s).powi(2)).sqrt();
             let d2 = ((x - 0.7 * s).powi(2) + (y - 0.5 * s).powi(2)).sqrt();
-            d1 < 0.15 * s || d2 < 0.15 * s || ((y - 0.5 * s).abs() < 1.0 && x > 0.3 * s && x < 0.7 * s)
+            d1 < 0.15 * s
+                || d2 < 0.15 * s
+                || ((y - 0.5 * s).abs() < 1.0 && x > 0.3 * s && x < 0.7 * s)
         });
         let mut p = params(side * side);
         p.min_region = pixels.len();
