@@ -1,7 +1,7 @@
 //! LStroke's region extraction (thesis §4.2): MSER (OpenCV-exact) and the modified MSER on
 //! layer opacity (Eq. 4.10/4.11), stroke seeds grown to their extent, crossing strokes split,
-//! and regions collected into a stroke set; nodes `strokes.mser`, `strokes.mser_coherent`,
-//! `strokes.collect`.
+//! optionally large strokes split by their shape, and regions collected into a stroke set;
+//! nodes `strokes.mser`, `strokes.mser_coherent`, `strokes.collect`.
 //!
 //! The stroke-set folder format (`strokes.save` / `strokes.load`), the overlay and
 //! [`Regions`] live in `relievo-nodes-strokeset`; they are re-exported here at their old
@@ -16,6 +16,7 @@ pub mod fixtures;
 pub mod mser;
 pub mod mser_coherent;
 pub mod nodes;
+pub mod shape;
 
 pub use relievo_nodes_strokeset::{folder, overlay, regions};
 
@@ -32,3 +33,4 @@ pub use mser::{MserError, MserParams, Polarity, Region, mser};
 pub use mser_coherent::{CoherentMserParams, CoverageTerm, Select, mser_coherent};
 pub use nodes::register;
 pub use regions::{NO_LAYER, RegionEntry, Regions};
+pub use shape::{ShapeParams, split_by_shape};

@@ -257,7 +257,7 @@ relievo_node::outputs! {
 pub struct Collect;
 impl Node for Collect {
     const KIND: &'static str = "strokes.collect";
-    const VERSION: u32 = 3;
+    const VERSION: u32 = 4;
     const DOC: &'static str = "Turns the regions of every layer into the stroke set: per stroke an \
         id, its layer, the layer's palette colour, bounding box, soft alpha (the layer's opacity \
         on the stroke) and hard mask (the label map; upper layers over lower ones). `mode: Grow` \
@@ -308,6 +308,9 @@ impl Node for Collect {
                     ("min_stroke", params.min_stroke),
                     ("max_stroke", params.max_stroke),
                     ("min_chain", params.min_chain),
+                    ("split_above", params.split_above),
+                    ("split_min_part", params.split_min_part),
+                    ("split_width_ratio", f64::from(params.split_width_ratio)),
                 ] {
                     check_unit(name, v)?;
                 }
@@ -315,6 +318,12 @@ impl Node for Collect {
                     return Err(NodeError::msg(format!(
                         "`max_bend` must be in [0, 180] degrees, not {}",
                         params.max_bend
+                    )));
+                }
+                if params.shape_split && !(params.split_depth > 0.0 && params.split_depth < 1.0) {
+                    return Err(NodeError::msg(format!(
+                        "`split_depth` must be in (0, 1), not {}",
+                        params.split_depth
                     )));
                 }
                 let (w, h) = (stack.width, stack.height);
