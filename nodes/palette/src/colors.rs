@@ -308,16 +308,12 @@ impl NearestIndex {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use relievo_nodes_image::raster::rng::lcg64;
 
     #[test]
     fn the_grid_index_finds_the_same_nearest_colour() {
         let mut seed = 99u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = || (lcg64(&mut seed) >> 11) as f64 / (1u64 << 53) as f64;
         let mut codes: Vec<[u8; 3]> = (0..3000)
             .map(|_| [0; 3].map(|_: u8| (rnd() * 255.0) as u8))
             .collect();

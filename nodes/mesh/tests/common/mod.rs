@@ -5,6 +5,7 @@
 //! `relief.compose`.
 
 use relievo_nodes_image::io::{DecodeOptions, load};
+use relievo_nodes_image::raster::rng::lcg64;
 use relievo_nodes_relief::{
     ComposeParams, DisplacementParams, InflateParams, compose, displacement, inflation,
 };
@@ -25,12 +26,7 @@ pub fn painting(size: u32) -> Image {
 pub fn voronoi(w: usize, h: usize, cell: usize) -> Vec<u32> {
     let mut seeds = Vec::new();
     let mut s = 7u64;
-    let mut rnd = || {
-        s = s
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (s >> 33) as f32 / (1u64 << 31) as f32
-    };
+    let mut rnd = || (lcg64(&mut s) >> 33) as f32 / (1u64 << 31) as f32;
     for gy in 0..h.div_ceil(cell) {
         for gx in 0..w.div_ceil(cell) {
             seeds.push((

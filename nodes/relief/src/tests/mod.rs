@@ -4,6 +4,7 @@
 mod cues;
 
 use crate::*;
+use relievo_nodes_image::raster::rng::lcg64;
 use relievo_types::{Image, Stroke, StrokeSet};
 
 /// A `w×h` set with rectangular strokes `(id, [x0, y0, x1, y1], alpha)` in paint order; later
@@ -263,12 +264,7 @@ fn compose_stacks_a_later_stroke_over_an_earlier_one() {
 /// centre to 0 at `1.6 r` (a soft halo over its neighbours, as painted strokes have).
 pub(crate) fn random_discs(size: u32, n: usize, seed: u64) -> StrokeSet {
     let mut state = seed;
-    let mut rnd = move || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 33) as f64 / (1u64 << 31) as f64
-    };
+    let mut rnd = move || (lcg64(&mut state) >> 33) as f64 / (1u64 << 31) as f64;
     let mut labels = vec![0u32; (size * size) as usize];
     let mut strokes = Vec::new();
     for k in 0..n {
