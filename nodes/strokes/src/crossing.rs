@@ -54,17 +54,22 @@ impl Default for CrossingParams {
     }
 }
 
-/// A binary region cropped to its bounding box plus a 1-pixel frame.
-struct Crop {
+/// A binary region cropped to its bounding box plus a 1-pixel frame (also the shape split's
+/// working frame, [`crate::shape`]).
+pub(crate) struct Crop {
     x0: usize,
     y0: usize,
-    w: usize,
-    h: usize,
-    mask: Vec<bool>,
+    /// Width of the crop, frame included.
+    pub(crate) w: usize,
+    /// Height of the crop, frame included.
+    pub(crate) h: usize,
+    /// The region's pixels in the crop.
+    pub(crate) mask: Vec<bool>,
 }
 
 impl Crop {
-    fn new(pixels: &[u32], width: usize) -> Crop {
+    /// The region `pixels` (indices of a `width`-wide image, not empty) in its frame.
+    pub(crate) fn new(pixels: &[u32], width: usize) -> Crop {
         let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
         for &q in pixels {
             let (x, y) = (q as usize % width, q as usize / width);
@@ -83,7 +88,13 @@ impl Crop {
         Crop { x0, y0, w, h, mask }
     }
 
-    fn to_image(&self, i: usize, width: usize) -> u32 {
+    /// The image's index `q` (a pixel inside the crop) as an index of the crop.
+    pub(crate) fn to_local(&self, q: u32, width: usize) -> usize {
+        (q as usize / width - self.y0 + 1) * self.w + (q as usize % width - self.x0 + 1)
+    }
+
+    /// The crop's index `i` as an index of the `width`-wide image.
+    pub(crate) fn to_image(&self, i: usize, width: usize) -> u32 {
         let (x, y) = (i % self.w, i / self.w);
         ((y - 1 + self.y0) * width + (x - 1 + self.x0)) as u32
     }

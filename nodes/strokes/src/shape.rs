@@ -24,6 +24,7 @@
 //! The caller gives every size in pixels of the painting it scaled (`strokes.collect` takes
 //! fractions of the painting).
 
+use crate::crossing::Crop;
 use crate::extent::{ExtentParams, SeedParams, grow_to_extent, persistence_seeds};
 use relievo_nodes_image::raster::{Grid, distance_transform};
 
@@ -52,20 +53,10 @@ pub fn split_by_shape(pixels: &[u32], width: usize, p: &ShapeParams) -> Vec<Vec<
         return whole();
     }
     // The region in its bounding box, with a one-pixel margin of outside around it.
-    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for &q in pixels {
-        let (x, y) = (q as usize % width, q as usize / width);
-        x0 = x0.min(x);
-        y0 = y0.min(y);
-        x1 = x1.max(x);
-        y1 = y1.max(y);
-    }
-    let (bw, bh) = (x1 - x0 + 3, y1 - y0 + 3);
-    let local = |q: u32| (q as usize / width - y0 + 1) * bw + (q as usize % width - x0 + 1);
-    let mut inside = vec![false; bw * bh];
-    for &q in pixels {
-        inside[local(q)] = true;
-    }
+    let crop = Crop::new(pixels, width);
+    let (bw, bh) = (crop.w, crop.h);
+    let local = |q: u32| crop.to_local(q, width);
+    let inside = &crop.mask;
     let outside: Vec<bool> = inside.iter().map(|&i| !i).collect();
     let d2 = distance_transform(Grid::new(&outside, bw, bh).expect("sizes agree"));
     // ln d normalised into (0, 1]: inside pixels have d ≥ 1, so ln d ≥ 0; a small offset
@@ -136,10 +127,7 @@ pub fn split_by_shape(pixels: &[u32], width: usize, p: &ShapeParams) -> Vec<Vec<
             let mut v: Vec<u32> = s
                 .hard
                 .iter()
-                .map(|&l| {
-                    let (lx, ly) = (l as usize % bw, l as usize / bw);
-                    ((ly + y0 - 1) * width + (lx + x0 - 1)) as u32
-                })
+                .map(|&l| crop.to_image(l as usize, width))
                 .collect();
             v.sort_unstable();
             v
