@@ -4,7 +4,7 @@
 use crate::crossing::{CrossingParams, split_crossings};
 use crate::extent::{ExtentParams, LayerStroke, grow_to_extent, with_lines};
 use crate::regions::{NO_LAYER, Regions};
-use crate::shape::{ShapeParams, split_by_shape};
+use crate::shape::{ShapeParams, Texture, split_by_shape};
 use relievo_types::{Image, Stroke, StrokeSet};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -89,6 +89,22 @@ pub struct CollectParams {
     /// calligraphy.
     #[schemars(range(min = 0, max = 1))]
     pub split_width_ratio: f32,
+    /// `Grow` with `shape_split`: judge each cut of the shape split by the painting's bristle
+    /// texture and the parts' shapes ([`crate::shape::cut_score`], a logistic score fitted on
+    /// the stroke benchmark's seed 11); cuts scoring at most `split_judge` are undone. Off:
+    /// every cut of a kept split is kept. Off by default: measured on `relievo bench-strokes`
+    /// (256 px, 8 per set) with `split_depth: 0.2, split_above: 4e-3, split_min_part: 1e-3`
+    /// and the default `split_judge` 2, at seed 2019 it keeps the distinct-colour calligraphy
+    /// where it was (0.875 / 0.805) and raises the distinct palette 0.407 / 0.236 →
+    /// 0.431 / 0.252, but one ink's F1@0.5 falls 0.789 → 0.731 (touching strokes of one ink
+    /// are cut into pieces that match no stroke better). `split_judge: 0` raises the distinct
+    /// palette to 0.453 / 0.272 and costs the calligraphy more (distinct colours
+    /// 0.869 / 0.792, one ink F1@0.5 0.693).
+    pub split_texture: bool,
+    /// `Grow` with `split_texture`: the least score of a kept cut (log-odds; `0`: more likely
+    /// than not a boundary between two strokes). 2 is where the training seed's
+    /// distinct-colour calligraphy lost nothing.
+    pub split_judge: f32,
     /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
     /// kept stroke of its layer (nested MSER regions: the most stable is kept).
     #[schemars(range(min = 0, max = 1))]
@@ -115,6 +131,8 @@ impl Default for CollectParams {
             split_depth: 0.6,
             split_min_part: 2e-3,
             split_width_ratio: 0.0,
+            split_texture: false,
+            split_judge: 2.0,
             max_overlap: 0.2,
             min_area: 30,
         }
@@ -144,6 +162,7 @@ impl CollectParams {
                 depth: self.split_depth,
                 min_part: area_px(self.split_min_part, width * height),
                 min_width_ratio: self.split_width_ratio,
+                judge: self.split_texture.then_some(self.split_judge),
             }),
         }
     }
@@ -317,6 +336,14 @@ pub fn collect_grown(
             "the coherent lines do not have the {w}x{h} pixels of the regions"
         )));
     }
+    // The bristle texture, when the shape split's cuts are judged by it.
+    let texture = match &p.shape {
+        Some(ShapeParams { judge: Some(_), .. }) => Some(
+            Texture::new(painting)
+                .map_err(|e| CollectError::Shape(format!("the painting: {e}")))?,
+        ),
+        _ => None,
+    };
     let mut strokes = Vec::new();
     let mut labels = vec![0u32; n];
     for (layer, idx) in by_layer.iter().enumerate() {
@@ -343,7 +370,7 @@ pub fn collect_grown(
             if let Some(sp) = &p.shape {
                 parts = parts
                     .into_iter()
-                    .flat_map(|part| split_by_shape(&part, w, sp))
+                    .flat_map(|part| split_by_shape(&part, w, sp, texture.as_ref()))
                     .collect();
             }
             let several = parts.len() > 1;
