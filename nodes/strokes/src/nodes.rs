@@ -326,6 +326,12 @@ impl Node for Collect {
                         params.split_depth
                     )));
                 }
+                if params.split_texture && !params.split_judge.is_finite() {
+                    return Err(NodeError::msg(format!(
+                        "`split_judge` must be a finite score, not {}",
+                        params.split_judge
+                    )));
+                }
                 let (w, h) = (stack.width, stack.height);
                 let mask = match lines {
                     Some(l) if (l.width(), l.height()) != (w, h) => {
