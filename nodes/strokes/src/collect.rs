@@ -99,7 +99,11 @@ pub struct CollectParams {
     /// 0.431 / 0.252, but one ink's F1@0.5 falls 0.789 → 0.731 (touching strokes of one ink
     /// are cut into pieces that match no stroke better). `split_judge: 0` raises the distinct
     /// palette to 0.453 / 0.272 and costs the calligraphy more (distinct colours
-    /// 0.869 / 0.792, one ink F1@0.5 0.693).
+    /// 0.869 / 0.792, one ink F1@0.5 0.693). At 512 px (seed 2019) the same settings cost one
+    /// ink little (F1@0.5 0.823 → 0.816; distinct palette 0.417 / 0.251 → 0.435 / 0.257).
+    /// With the `split_*` defaults and the judge, the painted sets gain only about 0.01
+    /// (distinct palette 0.418 / 0.247 at seed 2019) and one ink's F1@0.5 still falls
+    /// 0.757 → 0.742 at seed 7.
     pub split_texture: bool,
     /// `Grow` with `split_texture`: the least score of a kept cut (log-odds; `0`: more likely
     /// than not a boundary between two strokes). 2 is where the training seed's
