@@ -4,7 +4,7 @@
 use crate::crossing::{CrossingParams, split_crossings};
 use crate::extent::{ExtentParams, LayerStroke, grow_to_extent, with_lines};
 use crate::regions::{NO_LAYER, Regions};
-use crate::shape::{ShapeParams, Texture, split_by_shape};
+use crate::shape::{ShapeParams, Texture, merge_fragments, split_by_shape};
 use relievo_types::{Image, Stroke, StrokeSet};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -109,6 +109,14 @@ pub struct CollectParams {
     /// than not a boundary between two strokes). 2 is where the training seed's
     /// distinct-colour calligraphy lost nothing.
     pub split_judge: f32,
+    /// `Grow`: merge fragments: adjacent final strokes of one layer are joined when
+    /// [`crate::shape::merge_score`] (a logistic score of the boundary between them, fitted on
+    /// the stroke benchmark's seed 11) exceeds `merge_above`, best pairs first. Off: the
+    /// strokes stay as the splits left them.
+    pub merge: bool,
+    /// `Grow` with `merge`: the least score of a merged pair (log-odds; `0`: more likely than
+    /// not one stroke).
+    pub merge_above: f32,
     /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
     /// kept stroke of its layer (nested MSER regions: the most stable is kept).
     #[schemars(range(min = 0, max = 1))]
@@ -137,6 +145,8 @@ impl Default for CollectParams {
             split_width_ratio: 0.0,
             split_texture: false,
             split_judge: 2.0,
+            merge: false,
+            merge_above: 0.0,
             max_overlap: 0.2,
             min_area: 30,
         }
@@ -168,6 +178,7 @@ impl CollectParams {
                 min_width_ratio: self.split_width_ratio,
                 judge: self.split_texture.then_some(self.split_judge),
             }),
+            merge: self.merge.then_some(self.merge_above),
         }
     }
 }
@@ -308,6 +319,9 @@ pub struct GrownParams {
     /// Split large strokes by their shape ([`crate::shape`]), after the crossing split;
     /// `None`: no splitting.
     pub shape: Option<ShapeParams>,
+    /// Merge adjacent final strokes of one layer whose [`crate::shape::merge_score`] exceeds
+    /// this; `None`: no merging.
+    pub merge: Option<f32>,
 }
 
 /// Turns the seed regions of every layer into whole strokes ([`crate::extent`]): per layer
@@ -340,13 +354,15 @@ pub fn collect_grown(
             "the coherent lines do not have the {w}x{h} pixels of the regions"
         )));
     }
-    // The bristle texture, when the shape split's cuts are judged by it.
-    let texture = match &p.shape {
-        Some(ShapeParams { judge: Some(_), .. }) => Some(
+    // The bristle texture, for the shape split's judge or the merge of fragments.
+    let judged = matches!(&p.shape, Some(ShapeParams { judge: Some(_), .. }));
+    let texture = if judged || p.merge.is_some() {
+        Some(
             Texture::new(painting)
                 .map_err(|e| CollectError::Shape(format!("the painting: {e}")))?,
-        ),
-        _ => None,
+        )
+    } else {
+        None
     };
     let mut strokes = Vec::new();
     let mut labels = vec![0u32; n];
@@ -363,6 +379,7 @@ pub fn collect_grown(
             .map(|&i| regions.regions[i].pixels.clone())
             .collect();
         let found: Vec<LayerStroke> = grow_to_extent(&a, &flood, &seeds, w, h, &p.extent);
+        let mut pieces: Vec<(Vec<u32>, Vec<u32>)> = Vec::new();
         for s in found {
             if s.hard.len() < p.min_area.max(1) || s.hard.len() > p.max_area {
                 continue;
@@ -382,21 +399,44 @@ pub fn collect_grown(
                 if hard.len() < p.min_area.max(1) {
                     continue;
                 }
-                let id = strokes.len() as u32 + 1;
-                for &q in &hard {
-                    labels[q as usize] = id;
-                }
                 // A split stroke's rim: the rim pixels next to its own pixels.
                 let rim: Vec<u32> = if several {
                     rim_of(&hard, &s.rim, w, h)
                 } else {
                     s.rim.clone()
                 };
-                let mut px: Vec<usize> = hard.iter().chain(&rim).map(|&q| q as usize).collect();
-                px.sort_unstable();
-                px.dedup();
-                strokes.push(make_stroke(id, layer, palette[layer], &px, w, |q| a[q]));
+                pieces.push((hard, rim));
             }
+        }
+        // Fragments of one stroke joined ([`merge_fragments`]): a group is emitted where its
+        // first piece was, its pixels and rims the union of its pieces'.
+        let group: Vec<usize> = match (p.merge, texture.as_ref()) {
+            (Some(t), Some(tex)) => {
+                let hards: Vec<Vec<u32>> = pieces.iter().map(|(hard, _)| hard.clone()).collect();
+                merge_fragments(&hards, w, tex, t)
+            }
+            _ => (0..pieces.len()).collect(),
+        };
+        let mut merged: Vec<Option<(Vec<u32>, Vec<u32>)>> = vec![None; pieces.len()];
+        for (i, (hard, rim)) in pieces.into_iter().enumerate() {
+            match &mut merged[group[i]] {
+                Some((mh, mr)) => {
+                    mh.extend(hard);
+                    mr.extend(rim);
+                }
+                slot @ None => *slot = Some((hard, rim)),
+            }
+        }
+        for (mut hard, rim) in merged.into_iter().flatten() {
+            hard.sort_unstable();
+            let id = strokes.len() as u32 + 1;
+            for &q in &hard {
+                labels[q as usize] = id;
+            }
+            let mut px: Vec<usize> = hard.iter().chain(&rim).map(|&q| q as usize).collect();
+            px.sort_unstable();
+            px.dedup();
+            strokes.push(make_stroke(id, layer, palette[layer], &px, w, |q| a[q]));
         }
     }
     let set = StrokeSet {

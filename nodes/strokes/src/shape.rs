@@ -147,6 +147,13 @@ pub struct Cut {
     pub coherence: f32,
     /// Between the parts' mean colours (linear RGB distance).
     pub colour: f32,
+    /// The smaller part's pixels, as a fraction of the painting's.
+    pub area_min: f32,
+    /// The larger part's pixels, as a fraction of the painting's.
+    pub area_max: f32,
+    /// The elongation of the two parts' union (`√(λ₁/λ₂)` of its second moments): one
+    /// stroke cut in two is as long as before, two strokes side by side are not.
+    pub union_elong: f32,
 }
 
 /// The parts of the region `pixels` (sorted row-major indices of a `width`-wide image): the
@@ -250,6 +257,97 @@ const CUT_WEIGHTS: [f32; 11] = [
 ];
 /// [`cut_score`]'s bias.
 const CUT_BIAS: f32 = 3.9035;
+
+/// Every pair of 4-adjacent parts among `parts` (disjoint sorted pixel lists of a
+/// `width`-wide image, not empty: the final strokes of one layer) with the features of the
+/// boundary between them ([`Cut`]), read as for a cut of the watershed: half widths are those
+/// of the parts' union (the distance to its outside), so a stroke cut through the middle
+/// meets its other half along a cut as long as its width.
+#[must_use]
+pub fn fragment_pairs(parts: &[Vec<u32>], width: usize, texture: &Texture) -> Vec<Cut> {
+    if parts.len() < 2 || width == 0 {
+        return Vec::new();
+    }
+    let mut union: Vec<u32> = parts.concat();
+    union.sort_unstable();
+    let crop = Crop::new(&union, width);
+    let outside: Vec<bool> = crop.mask.iter().map(|&i| !i).collect();
+    let d2 = distance_transform(Grid::new(&outside, crop.w, crop.h).expect("sizes agree"));
+    let local = parts
+        .iter()
+        .map(|v| v.iter().map(|&q| crop.to_local(q, width) as u32).collect())
+        .collect();
+    Split {
+        crop,
+        d2,
+        parts: local,
+    }
+    .cuts(texture)
+}
+
+/// The logistic score (log-odds) that two adjacent final strokes of one layer are fragments
+/// of one true stroke ([`fragment_pairs`]): positive when that is more likely than not.
+/// Angles enter as fractions of 90°, areas as `ln` of their fraction of the painting.
+///
+/// Fitted once (L2-regularised logistic regression, λ = 1 on standardised features, the four
+/// sets weighted equally) on the adjacent pairs that `graphs/lstroke.ron` with
+/// `shape_split, split_depth 0.2, split_above 4·10⁻³, split_min_part 10⁻³, split_texture,
+/// split_judge 0` leaves on `relievo bench-strokes --seed 11` (256 px, 8 paintings per set);
+/// a pair was labelled true when both strokes hold most of their pixels in the same true
+/// stroke. Seeds 2019 and 7 were not used.
+#[must_use]
+pub fn merge_score(c: &Cut) -> f32 {
+    let f = [
+        c.area_ratio,
+        c.width_ratio,
+        c.cut_ratio,
+        c.elong_min,
+        c.elong_max,
+        c.axis_turn / 90.0,
+        c.streak_turn / 90.0,
+        c.streak_off_axis / 90.0,
+        c.streak_cross / 90.0,
+        c.coherence,
+        c.colour,
+        c.area_min.max(1e-9).ln(),
+        c.area_max.max(1e-9).ln(),
+        c.union_elong,
+    ];
+    MERGE_BIAS + f.iter().zip(MERGE_WEIGHTS).map(|(x, w)| x * w).sum::<f32>()
+}
+
+/// [`merge_score`]'s weights, in the order of its features (fitted on seed 11).
+const MERGE_WEIGHTS: [f32; 14] = [
+    2.2226, 1.8471, 0.9731, 0.2593, -0.1778, -0.1018, -1.3528, -1.8862, 0.7574, -1.2815, -6.6847,
+    -1.2649, 1.0658, 0.3256,
+];
+/// [`merge_score`]'s bias (seed 11).
+const MERGE_BIAS: f32 = -4.4579;
+
+/// The groups of `parts` (the final strokes of one layer) after merging fragments: pairs of
+/// adjacent parts ([`fragment_pairs`]) are joined in order of decreasing [`merge_score`]
+/// while it exceeds `threshold` (Kruskal's order: scores are those of the original pairs).
+/// Returns each part's group, the least index of its members.
+#[must_use]
+pub fn merge_fragments(
+    parts: &[Vec<u32>],
+    width: usize,
+    texture: &Texture,
+    threshold: f32,
+) -> Vec<usize> {
+    let mut scored: Vec<(f32, usize, usize)> = fragment_pairs(parts, width, texture)
+        .iter()
+        .map(|c| (merge_score(c), c.a, c.b))
+        .filter(|&(s, _, _)| s > threshold)
+        .collect();
+    scored.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let mut group: Vec<usize> = (0..parts.len()).collect();
+    for (_, a, b) in scored {
+        let (ra, rb) = (find_root(&mut group, a), find_root(&mut group, b));
+        group[ra.max(rb)] = ra.min(rb);
+    }
+    (0..parts.len()).map(|i| find_root(&mut group, i)).collect()
+}
 
 /// A watershed split of a region in its crop.
 struct Split {
@@ -358,6 +456,18 @@ impl Moments {
         self.syy += y * y;
     }
 
+    /// The moments of the union of two disjoint point sets.
+    fn joined(&self, o: &Moments) -> Moments {
+        Moments {
+            n: self.n + o.n,
+            sx: self.sx + o.sx,
+            sy: self.sy + o.sy,
+            sxx: self.sxx + o.sxx,
+            sxy: self.sxy + o.sxy,
+            syy: self.syy + o.syy,
+        }
+    }
+
     /// `(μxx, μxy, μyy)`, central.
     fn central(&self) -> [f64; 3] {
         let n = self.n.max(1.0);
@@ -433,15 +543,36 @@ impl Split {
                 }
             }
         }
+        let total = tex.tensor.len().max(1) as f64;
         let mut out = Vec::with_capacity(sides.len());
         for ((a, b), cut) in sides {
-            let mut site = vec![false; bw * bh];
+            // The distance to the cut is read only within three half widths of it: the
+            // transform runs in that window of the crop (exact there, as every cut pixel is
+            // inside it).
+            let reach_px = (3.0 * half[a].max(half[b])).ceil() as usize + 1;
+            let (mut wx0, mut wy0, mut wx1, mut wy1) = (usize::MAX, usize::MAX, 0, 0);
             let mut line = Moments::default();
             for &l in &cut {
-                site[l] = true;
-                line.add((l % bw) as f64, (l / bw) as f64);
+                let (x, y) = (l % bw, l / bw);
+                (wx0, wy0, wx1, wy1) = (wx0.min(x), wy0.min(y), wx1.max(x), wy1.max(y));
+                line.add(x as f64, y as f64);
             }
-            let to_cut = distance_transform(Grid::new(&site, bw, bh).expect("sizes agree"));
+            let (wx0, wy0) = (wx0.saturating_sub(reach_px), wy0.saturating_sub(reach_px));
+            let (wx1, wy1) = ((wx1 + reach_px + 1).min(bw), (wy1 + reach_px + 1).min(bh));
+            let ww = wx1 - wx0;
+            let mut site = vec![false; ww * (wy1 - wy0)];
+            for &l in &cut {
+                site[(l / bw - wy0) * ww + (l % bw - wx0)] = true;
+            }
+            let window = distance_transform(Grid::new(&site, ww, wy1 - wy0).expect("sizes agree"));
+            let to_cut = |l: usize| {
+                let (x, y) = (l % bw, l / bw);
+                if (wx0..wx1).contains(&x) && (wy0..wy1).contains(&y) {
+                    window[(y - wy0) * ww + (x - wx0)]
+                } else {
+                    u64::MAX
+                }
+            };
             let (cut_dir, _, _) = major_axis(line.central());
             // Each part's streaks near the cut: the tensor summed over its pixels at least
             // 2 px inside its outline (Sobel's support stays off the outline) and within
@@ -451,7 +582,7 @@ impl Split {
                 let mut j = [0.0f64; 3];
                 for &l in &self.parts[i] {
                     let l = l as usize;
-                    if self.d2[l] >= 4 && (to_cut[l] as f64) <= reach {
+                    if self.d2[l] >= 4 && (to_cut(l) as f64) <= reach {
                         for (s, v) in j.iter_mut().zip(tex.tensor[image(l)]) {
                             *s += f64::from(v);
                         }
@@ -495,6 +626,13 @@ impl Split {
                 streak_cross: line_angle(sa, cut_dir).min(line_angle(sb, cut_dir)) as f32,
                 coherence: ca.min(cb) as f32,
                 colour: dc as f32,
+                area_min: (na.min(nb) / total) as f32,
+                area_max: (na.max(nb) / total) as f32,
+                union_elong: {
+                    let u = shape[a].joined(&shape[b]);
+                    let (_, l1, l2) = major_axis(u.central());
+                    (l1 / l2.max(1e-3)).sqrt() as f32
+                },
             });
         }
         out
@@ -723,6 +861,65 @@ mod tests {
             let across = streaked(side, &inside, |x, y| if x < px { x } else { y });
             let tex = Texture::new(&across).unwrap();
             assert!(split_by_shape(&pixels, side, &p, Some(&tex)).len() >= 2);
+        }
+    }
+
+    #[test]
+    fn two_halves_of_one_straight_stroke_are_merged() {
+        for side in [128usize, 256] {
+            let s = side as f64;
+            // A horizontal bar with streaks along it, cut through the middle.
+            let inside = move |x: f64, y: f64| {
+                (y - 0.5 * s).abs() < 0.05 * s && (x - 0.5 * s).abs() < 0.3 * s
+            };
+            let painting = streaked(side, &inside, |_, y| y);
+            let tex = Texture::new(&painting).unwrap();
+            let left = raster(side, side, move |x, y| inside(x, y) && x < 0.5 * s);
+            let right = raster(side, side, move |x, y| inside(x, y) && x >= 0.5 * s);
+            let parts = [left, right];
+            let pairs = fragment_pairs(&parts, side, &tex);
+            assert_eq!(pairs.len(), 1, "{side} px");
+            assert!(
+                merge_score(&pairs[0]) > 0.0,
+                "{side} px: {:?} {}",
+                pairs[0],
+                merge_score(&pairs[0])
+            );
+            assert_eq!(merge_fragments(&parts, side, &tex, 0.0), vec![0, 0]);
+            // A threshold above the score keeps them apart.
+            let t = merge_score(&pairs[0]);
+            assert_eq!(merge_fragments(&parts, side, &tex, t), vec![0, 1]);
+        }
+    }
+
+    #[test]
+    fn two_crossing_strokes_with_their_own_streaks_are_not_merged() {
+        for side in [128usize, 256] {
+            let s = side as f64;
+            // A horizontal bar over a vertical one: the vertical stroke shows above and below
+            // the horizontal one; each runs its streaks along its own length.
+            let h = move |x: f64, y: f64| {
+                (y - 0.5 * s).abs() < 0.05 * s && (x - 0.5 * s).abs() < 0.3 * s
+            };
+            let v = move |x: f64, y: f64| {
+                (x - 0.5 * s).abs() < 0.05 * s && (y - 0.5 * s).abs() < 0.3 * s
+            };
+            let inside = move |x: f64, y: f64| h(x, y) || v(x, y);
+            let painting = streaked(side, &inside, move |x, y| if h(x, y) { y } else { x });
+            let tex = Texture::new(&painting).unwrap();
+            let parts = [
+                raster(side, side, h),
+                raster(side, side, move |x, y| v(x, y) && !h(x, y)),
+            ];
+            let pairs = fragment_pairs(&parts, side, &tex);
+            assert_eq!(pairs.len(), 1, "{side} px");
+            assert!(
+                merge_score(&pairs[0]) <= 0.0,
+                "{side} px: {:?} {}",
+                pairs[0],
+                merge_score(&pairs[0])
+            );
+            assert_eq!(merge_fragments(&parts, side, &tex, 0.0), vec![0, 1]);
         }
     }
 
