@@ -182,6 +182,7 @@ fn run_variant(s: &Sample, v: &Variant) -> StrokeSet {
             ..CrossingParams::default()
         }),
         shape: None,
+        merge: None,
     };
     collect_grown(
         &regions,
@@ -227,6 +228,7 @@ fn probe(s: &Sample) -> StrokeSet {
         max_area: w * h,
         crossings: None,
         shape: None,
+        merge: None,
     };
     collect_grown(
         &regions,

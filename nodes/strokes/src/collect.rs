@@ -109,10 +109,20 @@ pub struct CollectParams {
     /// than not a boundary between two strokes). 2 is where the training seed's
     /// distinct-colour calligraphy lost nothing.
     pub split_judge: f32,
-    /// `Grow`: merge fragments: adjacent final strokes of one layer are joined when
-    /// [`crate::shape::merge_score`] (a logistic score of the boundary between them, fitted on
-    /// the stroke benchmark's seed 11) exceeds `merge_above`, best pairs first. Off: the
-    /// strokes stay as the splits left them.
+    /// `Grow`: merge fragments: after the crossing and shape splits, adjacent final strokes of
+    /// one layer are joined when [`crate::shape::merge_score`] (a logistic score of the
+    /// boundary between them, fitted on the stroke benchmark's seed 11) exceeds
+    /// `merge_above`, best pairs first ([`crate::shape::merge_fragments`]). Off: the strokes
+    /// stay as the splits left them. Off by default: measured on `relievo bench-strokes`
+    /// (256 px, 8 per set) on top of `shape_split, split_depth: 0.2, split_above: 4e-3,
+    /// split_min_part: 1e-3, split_texture, split_judge: 0`, `merge_above: 1` (picked on
+    /// seed 11) wins back the calligraphy's fragments (seed 7: distinct colours F1@0.5
+    /// 0.803 → 0.857, one ink 0.746 → 0.780; seed 2019: 0.792 → 0.795, one ink
+    /// 0.693 → 0.743) but not the painted sets' (distinct palette 0.453 / 0.272 →
+    /// 0.448 / 0.274 at seed 2019, 0.433 / 0.266 → 0.424 / 0.260 at seed 7): there the score
+    /// tells fragments of one stroke from touching strokes of one paint little better than
+    /// chance (seed 11, distinct palette, score > 1: 54 true merges for 58 false). `merge_above: 0` merges
+    /// more and costs the painted sets and one ink more.
     pub merge: bool,
     /// `Grow` with `merge`: the least score of a merged pair (log-odds; `0`: more likely than
     /// not one stroke).

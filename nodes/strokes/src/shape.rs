@@ -33,6 +33,12 @@
 //!    two dabs laid one over the other keep their own streaks (they run along the cut or
 //!    turn at it).
 //!
+//! 6. **Optionally, fragments are merged** ([`merge_fragments`], after every split of
+//!    `strokes.collect`): every pair of adjacent final strokes of one layer is read as a cut
+//!    between two parts ([`fragment_pairs`]: the same features, plus the parts' areas and the
+//!    elongation of their union) and scored by a second logistic model ([`merge_score`]);
+//!    pairs are joined in order of decreasing score while it exceeds a threshold.
+//!
 //! The caller gives every size in pixels of the painting it scaled (`strokes.collect` takes
 //! fractions of the painting).
 
@@ -294,7 +300,11 @@ pub fn fragment_pairs(parts: &[Vec<u32>], width: usize, texture: &Texture) -> Ve
 /// `shape_split, split_depth 0.2, split_above 4·10⁻³, split_min_part 10⁻³, split_texture,
 /// split_judge 0` leaves on `relievo bench-strokes --seed 11` (256 px, 8 paintings per set);
 /// a pair was labelled true when both strokes hold most of their pixels in the same true
-/// stroke. Seeds 2019 and 7 were not used.
+/// stroke (2823 pairs: calligraphy distinct colours 16 of 16 true, one ink 39 of 89,
+/// painted distinct 416 of 1731, painted similar 371 of 987). Seeds 2019 and 7 were not
+/// used. The strongest terms: a small fragment beside a large one, parts of one width and
+/// area, a long boundary and a long union argue for one stroke; a colour difference,
+/// streaks off their part's axis or turning at the boundary argue against.
 #[must_use]
 pub fn merge_score(c: &Cut) -> f32 {
     let f = [
