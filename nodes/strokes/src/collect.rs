@@ -586,6 +586,71 @@ mod tests {
     }
 
     #[test]
+    fn two_seeds_of_one_straight_stroke_are_merged_into_one_stroke() {
+        // A horizontal bar of one layer with a seed at each end: the growth gives two
+        // strokes meeting in the middle; the bar's streaks run along it, so the merge joins
+        // them. Off, the strokes are the growth's.
+        let side = 128usize;
+        let s = side as f64;
+        let inside = |q: usize| {
+            let (x, y) = ((q % side) as f64 + 0.5, (q / side) as f64 + 0.5);
+            (y - 0.5 * s).abs() < 0.05 * s && (x - 0.5 * s).abs() < 0.3 * s
+        };
+        let seed = |x0: usize| -> Vec<u32> {
+            (0..side * side)
+                .filter(|&q| inside(q) && (q % side).abs_diff(x0) < 4)
+                .map(|q| q as u32)
+                .collect()
+        };
+        let r = Regions {
+            width: side as u32,
+            height: side as u32,
+            regions: [seed(side / 4), seed(3 * side / 4)]
+                .into_iter()
+                .map(|pixels| RegionEntry {
+                    pixels,
+                    layer: 1,
+                    stability: 0.1,
+                })
+                .collect(),
+        };
+        let data = (0..side * side)
+            .map(|q| {
+                let y = (q / side) as f64 + 0.5;
+                if inside(q) {
+                    (0.2 + 0.002 * (std::f64::consts::TAU * y / 5.0).sin()) as f32
+                } else {
+                    0.9
+                }
+            })
+            .collect();
+        let painting = Image::from_vec(side, side, 1, data).unwrap();
+        let alpha = |l: usize, q: usize| if l == 1 && inside(q) { 0.9 } else { 0.0 };
+        let pal = [[0.9; 3], [0.2; 3]];
+        let mut p = CollectParams {
+            crossings: false,
+            ..CollectParams::default()
+        };
+        let off = collect_grown(&r, &pal, alpha, None, &painting, &p.grown(side, side)).unwrap();
+        assert_eq!(off.strokes.len(), 2);
+        p.merge = true;
+        let on = collect_grown(&r, &pal, alpha, None, &painting, &p.grown(side, side)).unwrap();
+        assert_eq!(on.strokes.len(), 1);
+        // The merged stroke holds every pixel of the two.
+        let count = |set: &StrokeSet| set.labels.iter().filter(|&&l| l != 0).count();
+        assert_eq!(count(&on), count(&off));
+        assert_eq!(
+            on.strokes[0].bbox,
+            [
+                off.strokes[0].bbox[0],
+                off.strokes[0].bbox[1],
+                off.strokes[1].bbox[2],
+                off.strokes[1].bbox[3]
+            ]
+        );
+    }
+
+    #[test]
     fn a_region_on_a_missing_layer_is_an_error() {
         let r = regions(vec![(5, vec![0], 0.1)]);
         let e = collect(

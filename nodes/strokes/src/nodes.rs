@@ -332,6 +332,12 @@ impl Node for Collect {
                         params.split_judge
                     )));
                 }
+                if params.merge && !params.merge_above.is_finite() {
+                    return Err(NodeError::msg(format!(
+                        "`merge_above` must be a finite score, not {}",
+                        params.merge_above
+                    )));
+                }
                 let (w, h) = (stack.width, stack.height);
                 let mask = match lines {
                     Some(l) if (l.width(), l.height()) != (w, h) => {
