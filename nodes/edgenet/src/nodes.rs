@@ -3,7 +3,6 @@
 use std::sync::OnceLock;
 
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
-use relievo_nodes_image::srgb::oetf;
 use relievo_types::Image;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -59,6 +58,13 @@ pub struct PredictParams {
     /// Weights file (`edges.bpk` from `relievo train-edges`, with its `edges.json` beside
     /// it), relative to the graph file. Empty: the CPU weights shipped with relievo.
     pub weights: String,
+    /// Working side in pixels: a painting whose longer side is above it is seen by the net
+    /// reduced to it (aspect kept) and the edge map enlarged back (`EdgeNet::predict_image`),
+    /// so the net sees brush work at the scale it was trained on (256-pixel paintings).
+    /// 0: the net runs at the painting's own size (the thesis's §5.2, and this node before
+    /// the parameter).
+    #[schemars(range(max = 16384))]
+    pub side: u32,
 }
 
 relievo_node::inputs! {
@@ -114,13 +120,7 @@ impl Node for Predict {
             loaded = load_weights(&io.resolve(&params.weights)).map_err(NodeError::msg)?;
             &loaded
         };
-        let (w, h, c) = (painting.width(), painting.height(), painting.channels());
-        let src = painting.as_slice();
-        let mut srgb = Vec::with_capacity(w * h * 3);
-        for px in src.chunks_exact(c) {
-            srgb.extend(px[..3].iter().map(|&v| oetf(v.clamp(0.0, 1.0))));
-        }
-        let edges = Image::from_vec(w, h, 1, net.predict(&srgb, w, h)?)?;
+        let edges = net.predict_image(painting, params.side)?;
         PredictOut {
             preview: edges.clone(),
             edges,

@@ -5,6 +5,9 @@ use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
+use relievo_nodes_image::srgb::oetf;
+use relievo_types::Image;
+
 use crate::EdgeNetError;
 use crate::net::{Generator, NetConfig};
 
@@ -116,6 +119,61 @@ impl EdgeNet {
     }
 }
 
+/// The size a painting of `width × height` is seen at by the net for a working side of
+/// `side` pixels: the longer side brought to `side`, the aspect kept (each side at least 1).
+/// `side` of 0, or a painting whose longer side is not above it, keeps the painting's size.
+#[must_use]
+pub fn working_size(width: usize, height: usize, side: u32) -> (usize, usize) {
+    let long = width.max(height);
+    let side = side as usize;
+    if side == 0 || long <= side {
+        return (width, height);
+    }
+    let fit = |v: usize| ((v * side + long / 2) / long).max(1);
+    (fit(width), fit(height))
+}
+
+impl EdgeNet {
+    /// [`EdgeNet::predict`] of a linear-RGB painting (alpha, if any, ignored) seen at a
+    /// working side of `side` pixels ([`working_size`]): a larger painting is reduced in
+    /// linear light (tent filter, area-like), the net run at the working size, and its
+    /// probability map enlarged back to the painting's size (bilinear). The net was trained
+    /// on 256-pixel paintings: run at 512 px it sees brush texture at twice the scale it
+    /// learned and marks it as edges. `side` of 0 runs the net at the painting's own size.
+    ///
+    /// # Errors
+    /// [`EdgeNetError::Config`] for a painting of fewer than 3 channels or an empty one.
+    pub fn predict_image(&self, painting: &Image, side: u32) -> Result<Image, EdgeNetError> {
+        use relievo_nodes_image::resize::{Filter, resize};
+        let (w, h, c) = (painting.width(), painting.height(), painting.channels());
+        if c < 3 {
+            return Err(EdgeNetError::Config(format!(
+                "the edge net needs an RGB painting, got {c} channel(s)"
+            )));
+        }
+        let (sw, sh) = working_size(w, h, side);
+        let small;
+        let seen = if (sw, sh) == (w, h) {
+            painting
+        } else {
+            small = resize(painting, sw, sh, Filter::Triangle)
+                .map_err(|e| EdgeNetError::Config(e.to_string()))?;
+            &small
+        };
+        let sc = seen.channels();
+        let mut srgb = Vec::with_capacity(sw * sh * 3);
+        for px in seen.as_slice().chunks_exact(sc) {
+            srgb.extend(px[..3].iter().map(|&v| oetf(v.clamp(0.0, 1.0))));
+        }
+        let prob = Image::from_vec(sw, sh, 1, self.predict(&srgb, sw, sh)?)
+            .map_err(|e| EdgeNetError::Config(e.to_string()))?;
+        if (sw, sh) == (w, h) {
+            return Ok(prob);
+        }
+        resize(&prob, w, h, Filter::Triangle).map_err(|e| EdgeNetError::Config(e.to_string()))
+    }
+}
+
 struct ToF16;
 impl burn::module::ModuleMapper for ToF16 {
     fn map_float<const D: usize>(
@@ -152,5 +210,57 @@ mod tests {
             [0, 1, 2, 3, 2, 1, 0]
         );
         assert_eq!(reflect(5, 1), 0);
+    }
+
+    #[test]
+    fn working_size_brings_the_longer_side_to_the_working_side() {
+        assert_eq!(working_size(512, 512, 256), (256, 256));
+        assert_eq!(working_size(512, 384, 256), (256, 192));
+        assert_eq!(working_size(300, 1000, 256), (77, 256));
+        assert_eq!(working_size(2000, 1, 256), (256, 1));
+        // Not enlarged, and 0 keeps the size.
+        assert_eq!(working_size(200, 100, 256), (200, 100));
+        assert_eq!(working_size(256, 256, 256), (256, 256));
+        assert_eq!(working_size(512, 512, 0), (512, 512));
+    }
+
+    #[test]
+    fn a_painting_at_twice_the_working_side_gets_the_enlarged_map_of_its_reduction() {
+        let net = crate::nodes::bundled().unwrap();
+        // Flat paints in 8-pixel cells at 64 px; the same painting at 128 px (each pixel 2×2).
+        let (w, h) = (64usize, 48usize);
+        let paint = |x: usize, y: usize| {
+            let k = (x / 8 + 3 * (y / 8)) % 5;
+            [0.1 + 0.2 * k as f32, 0.8 - 0.15 * k as f32, 0.3]
+        };
+        let small: Vec<f32> = (0..w * h).flat_map(|i| paint(i % w, i / w)).collect();
+        let big: Vec<f32> = (0..4 * w * h)
+            .flat_map(|i| paint((i % (2 * w)) / 2, (i / (2 * w)) / 2))
+            .collect();
+        let small = Image::from_vec(w, h, 3, small).unwrap();
+        let big = Image::from_vec(2 * w, 2 * h, 3, big).unwrap();
+        let at_small = net.predict_image(&small, 0).unwrap();
+        let at_big = net.predict_image(&big, 64).unwrap();
+        assert_eq!((at_big.width(), at_big.height(), at_big.channels()), (128, 96, 1));
+        // The reduction of the 2× painting is the painting itself, so the enlarged map holds
+        // the small map's values at the centres of each 2×2 block's pixels (up to the
+        // bilinear mix of neighbours: compare block means).
+        let mut worst = 0.0f32;
+        for y in 0..h {
+            for x in 0..w {
+                let b = at_big.as_slice();
+                let m = (b[2 * y * 128 + 2 * x]
+                    + b[2 * y * 128 + 2 * x + 1]
+                    + b[(2 * y + 1) * 128 + 2 * x]
+                    + b[(2 * y + 1) * 128 + 2 * x + 1])
+                    / 4.0;
+                worst = worst.max((m - at_small.as_slice()[y * w + x]).abs());
+            }
+        }
+        assert!(worst < 0.35, "block means differ by {worst}");
+        // At the painting's own size (side 0 or a side not below it) it is the plain predict.
+        let native = net.predict_image(&big, 0).unwrap();
+        assert_eq!(native, net.predict_image(&big, 128).unwrap());
+        assert!(net.predict_image(&Image::from_vec(4, 4, 1, vec![0.5; 16]).unwrap(), 0).is_err());
     }
 }

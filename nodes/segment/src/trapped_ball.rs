@@ -81,6 +81,47 @@ pub struct TrappedBallParams {
     /// `threshold`.
     #[schemars(range(min = 0, max = 1))]
     pub weak: f32,
+    /// Reference side in pixels of the pixel sizes above (beyond the thesis; 0 = off, the
+    /// thesis's sizes in pixels of any painting): `radii`, `min_area` and a limited `grow`
+    /// are sizes on a painting whose longer side is this, and scale with the painting
+    /// (radii and steps by `longer side / reference`, rounded, at least 1; the area by its
+    /// square), so a stroke is cut into the same parts at 512 px as at 256 px
+    /// ([`TrappedBallParams::at_size`]).
+    pub reference: u32,
+}
+
+impl TrappedBallParams {
+    /// These parameters with the pixel sizes (`radii`, `min_area`, a limited `grow`) for a
+    /// `width × height` painting: scaled by `s = max(width, height) / reference` (radii and
+    /// steps rounded, at least 1; `min_area` by `s²`, rounded), unchanged when `reference`
+    /// is 0 or the painting's longer side is `reference`.
+    #[must_use]
+    pub fn at_size(&self, width: usize, height: usize) -> TrappedBallParams {
+        let long = width.max(height);
+        if self.reference == 0 || long == self.reference as usize || long == 0 {
+            return self.clone();
+        }
+        let s = long as f64 / f64::from(self.reference);
+        let px = |v: u32| ((f64::from(v) * s).round() as u32).max(1);
+        let mut radii: Vec<u32> = self
+            .radii
+            .iter()
+            .filter(|&&r| r > 0)
+            .map(|&r| px(r))
+            .collect();
+        // Two radii that round to one size roll the same ball twice.
+        radii.dedup();
+        TrappedBallParams {
+            radii,
+            min_area: ((f64::from(self.min_area) * s * s).round() as u32).max(1),
+            grow: if self.grow == u32::MAX {
+                u32::MAX
+            } else {
+                px(self.grow)
+            },
+            ..self.clone()
+        }
+    }
 }
 
 impl Default for TrappedBallParams {
@@ -92,6 +133,7 @@ impl Default for TrappedBallParams {
             grow: u32::MAX,
             color_step: 0.0,
             weak: 0.0,
+            reference: 0,
         }
     }
 }
@@ -288,6 +330,7 @@ pub fn trapped_ball(
         return Ok(Vec::new());
     }
     let (w, h) = (width, height);
+    let p = &p.at_size(w, h);
     let min_area = (p.min_area as usize).max(1);
     let mut labels = vec![0u32; n];
     let mut next = 1u32;
@@ -629,6 +672,65 @@ mod tests {
         };
         let labels = trapped_ball(&edge, w, h, &flood).unwrap();
         assert_eq!(assert_partition(&labels), 1);
+    }
+
+    /// A `64k × 32k` edge scene drawn at `k` times its size: a vertical line (k pixels wide)
+    /// with a gap of 3k pixels, and a ring (k wide) around a 3k × 3k speck.
+    fn scene_at(k: usize) -> (Vec<bool>, usize, usize) {
+        let (w, h) = (64 * k, 32 * k);
+        let mut edge = vec![false; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let (u, v) = (x / k, y / k);
+                let line = u == 32 && !(14..17).contains(&v);
+                let ring = (8..13).contains(&u)
+                    && (8..13).contains(&v)
+                    && !((9..12).contains(&u) && (9..12).contains(&v));
+                edge[y * w + x] = line || ring;
+            }
+        }
+        (edge, w, h)
+    }
+
+    #[test]
+    fn a_scene_at_twice_the_size_gives_the_same_parts_with_a_reference_side() {
+        let base = TrappedBallParams {
+            reference: 64,
+            ..TrappedBallParams::default()
+        };
+        let (e1, w1, h1) = scene_at(1);
+        let at_ref = trapped_ball(&e1, w1, h1, &base).unwrap();
+        // At the reference size the sizes are the pixel sizes.
+        assert_eq!(base.at_size(w1, h1), base);
+        assert_eq!(
+            at_ref,
+            trapped_ball(&e1, w1, h1, &TrappedBallParams::default()).unwrap()
+        );
+        // The gap holds the ball back and the speck joins its ring's side: 2 parts.
+        assert_eq!(assert_partition(&at_ref), 2);
+        for k in [2, 3] {
+            let (ek, wk, hk) = scene_at(k);
+            let scaled = trapped_ball(&ek, wk, hk, &base).unwrap();
+            assert_eq!(assert_partition(&scaled), 2, "at {k}x");
+            // The same parts: pixel (x, y) at 1× and (kx, ky) at k× agree on which side.
+            assert_ne!(scaled[(10 * k) * wk + 5 * k], scaled[(10 * k) * wk + 50 * k]);
+            // In pixels, the ball of radius 2 passes the wider gap (one part) and the larger
+            // speck is a region of its own.
+            let pixels = trapped_ball(&ek, wk, hk, &TrappedBallParams::default()).unwrap();
+            let (left, right, speck) = ((10 * k) * wk + 5 * k, (10 * k) * wk + 50 * k, (10 * k) * wk + 10 * k);
+            assert_eq!(pixels[left], pixels[right], "at {k}x in pixels");
+            assert_ne!(pixels[speck], pixels[left], "at {k}x in pixels");
+            assert_eq!(scaled[speck], scaled[left], "at {k}x");
+        }
+        let p = base.at_size(128, 64);
+        assert_eq!((p.radii, p.min_area, p.grow), (vec![4, 2], 64, u32::MAX));
+        let p = TrappedBallParams {
+            radii: vec![3, 2, 1],
+            grow: 3,
+            ..base
+        }
+        .at_size(16, 8);
+        assert_eq!((p.radii, p.min_area, p.grow), (vec![1], 1, 1));
     }
 
     #[test]
