@@ -30,5 +30,5 @@ pub use soft::{GuideSpace, SoftParams, hard_strokes, soft_segment};
 pub use split::split_by_paint;
 pub use trapped_ball::{
     SegmentError, TrappedBallParams, edge_mask, edge_mask_hysteresis, fuse_color_edges,
-    labels_to_regions, one_sided_boundaries, regions_to_labels, trapped_ball,
+    labels_to_regions, one_sided_boundaries, px_at_size, regions_to_labels, trapped_ball,
 };

@@ -112,7 +112,8 @@ pub struct MergeParams {
     /// Adjacent regions are merged, most affine pair first, while their affinity (the
     /// probability that they are parts of one stroke) is at least this (above 1: no merging).
     pub threshold: f32,
-    /// Width in pixels of the colour bands compared on either side of a boundary.
+    /// Width in pixels of the colour bands compared on either side of a boundary (on a
+    /// painting whose longer side is `reference`, when that is above 0).
     pub band: u32,
     /// Regions smaller than this share of the image (0.0003 = 0.03 %) are merged into their
     /// most affine neighbour at the end, so that specks do not become strokes (0: none).
@@ -172,6 +173,10 @@ pub struct MergeParams {
     /// calligraphy strokes cross).
     #[schemars(range(min = 0))]
     pub split_max: f32,
+    /// Reference side in pixels of `band` (beyond the thesis; 0 = off: `band` in pixels of
+    /// any painting): the band is `band · longer side / reference` pixels wide (rounded, at
+    /// least 1), the same share of a stroke at 512 px as at 256 px.
+    pub reference: u32,
 }
 
 impl Default for MergeParams {
@@ -191,6 +196,7 @@ impl Default for MergeParams {
             step_share: 0.5,
             split: 0.0,
             split_max: 10.0,
+            reference: 0,
         }
     }
 }
@@ -1097,7 +1103,9 @@ pub fn merge_regions(
         (labels.to_vec(), Vec::new())
     };
     let labels = &labels[..];
-    let mut rag = Rag::new(painting, edges, labels, p.band)?;
+    let long = painting.width().max(painting.height());
+    let band = crate::trapped_ball::px_at_size(p.band, long, p.reference);
+    let mut rag = Rag::new(painting, edges, labels, band)?;
     if p.merge && (p.color_step > 0.0 || split) {
         let mut steps = vec![false; labels.len()];
         if p.color_step > 0.0 {

@@ -26,6 +26,7 @@ pub enum GuideSpace {
 #[serde(default, deny_unknown_fields)]
 pub struct SoftParams {
     /// Guided filter window radius r (window 2r + 1): the width of the soft transition.
+    /// On a painting whose longer side is `reference`, when that is above 0.
     #[schemars(range(max = 1024))]
     pub radius: u32,
     /// Guided filter regulariser ε on [0, 1] guide values squared: colour variance below it
@@ -37,6 +38,10 @@ pub struct SoftParams {
     /// Opacities below this become 0 (the filter leaves small ripples around a stroke).
     #[schemars(range(min = 0, max = 1))]
     pub floor: f32,
+    /// Reference side in pixels of `radius` (beyond the thesis; 0 = off: `radius` in pixels
+    /// of any painting): the window radius is `radius · longer side / reference` (rounded, at
+    /// least 1), so the soft transition is the same share of a stroke at any size.
+    pub reference: u32,
 }
 
 impl Default for SoftParams {
@@ -46,6 +51,7 @@ impl Default for SoftParams {
             eps: 1e-3,
             guide: GuideSpace::Srgb,
             floor: 1.0 / 255.0,
+            reference: 0,
         }
     }
 }
@@ -163,7 +169,7 @@ pub fn soft_segment(
     let ids: Vec<u32> = (1..=max as u32)
         .filter(|&l| stats[l as usize].count > 0)
         .collect();
-    let radius = p.radius as usize;
+    let radius = crate::trapped_ball::px_at_size(p.radius, w.max(h), p.reference) as usize;
     let guide = ColorGuide::new(&rgb, w, h, radius, p.eps);
     let grow = 2 * radius;
     // Regions are many and mostly small: each rayon job reuses one filter scratch (its rows
@@ -288,5 +294,31 @@ mod tests {
         let hard = hard_strokes(&img, &labels).unwrap();
         assert_eq!(hard.strokes[1].bbox, [10, 0, 20, 10]);
         assert!(hard.strokes[1].alpha.iter().all(|&a| a == 1.0));
+    }
+
+    #[test]
+    fn the_soft_transition_is_the_same_share_of_the_painting_with_a_reference_side() {
+        // A flat grey painting cut in halves: the guided filter smooths the mask over its
+        // window, so the soft band is as wide as the window.
+        let soft_band = |w: usize, reference: u32| {
+            let h = 4;
+            let img = Image::from_vec(w, h, 3, vec![0.5; w * h * 3]).unwrap();
+            let labels: Vec<u32> = (0..w * h).map(|i| 1 + u32::from(i % w >= w / 2)).collect();
+            let p = SoftParams {
+                reference,
+                ..SoftParams::default()
+            };
+            let set = soft_segment(&img, &labels, &p).unwrap();
+            (0..w as u32)
+                .filter(|&x| (0.02..0.98).contains(&set.strokes[0].alpha_at(x, 1)))
+                .count()
+        };
+        let at_ref = soft_band(64, 64);
+        assert!(at_ref > 2, "{at_ref}");
+        assert_eq!(at_ref, soft_band(64, 0));
+        let twice = soft_band(128, 64);
+        assert!(twice.abs_diff(2 * at_ref) <= 1, "{at_ref} then {twice}");
+        // In pixels the band keeps its width.
+        assert!(soft_band(128, 0).abs_diff(at_ref) <= 1);
     }
 }

@@ -90,6 +90,17 @@ pub struct TrappedBallParams {
     pub reference: u32,
 }
 
+/// A size of `v` pixels on a painting whose longer side is `reference`, on a painting whose
+/// longer side is `long`: `v · long / reference`, rounded, at least 1 (0 stays 0). `reference`
+/// of 0 (no reference: sizes in pixels of any painting) or equal to `long` returns `v`.
+#[must_use]
+pub fn px_at_size(v: u32, long: usize, reference: u32) -> u32 {
+    if reference == 0 || v == 0 || long == reference as usize || long == 0 {
+        return v;
+    }
+    ((f64::from(v) * long as f64 / f64::from(reference)).round() as u32).max(1)
+}
+
 impl TrappedBallParams {
     /// These parameters with the pixel sizes (`radii`, `min_area`, a limited `grow`) for a
     /// `width × height` painting: scaled by `s = max(width, height) / reference` (radii and
@@ -102,7 +113,7 @@ impl TrappedBallParams {
             return self.clone();
         }
         let s = long as f64 / f64::from(self.reference);
-        let px = |v: u32| ((f64::from(v) * s).round() as u32).max(1);
+        let px = |v: u32| px_at_size(v, long, self.reference);
         let mut radii: Vec<u32> = self
             .radii
             .iter()
@@ -722,6 +733,11 @@ mod tests {
             assert_ne!(pixels[speck], pixels[left], "at {k}x in pixels");
             assert_eq!(scaled[speck], scaled[left], "at {k}x");
         }
+        assert_eq!(px_at_size(3, 512, 256), 6);
+        assert_eq!(px_at_size(3, 384, 256), 5);
+        assert_eq!(px_at_size(1, 64, 256), 1);
+        assert_eq!(px_at_size(0, 512, 256), 0);
+        assert_eq!(px_at_size(3, 512, 0), 3);
         let p = base.at_size(128, 64);
         assert_eq!((p.radii, p.min_area, p.grow), (vec![4, 2], 64, u32::MAX));
         let p = TrappedBallParams {
