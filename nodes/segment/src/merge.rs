@@ -177,7 +177,18 @@ pub struct MergeParams {
     /// any painting): the band is `band · longer side / reference` pixels wide (rounded, at
     /// least 1), the same share of a stroke at 512 px as at 256 px.
     pub reference: u32,
+    /// Colour differences relative to the painting's own palette (beyond the thesis; 0 =
+    /// off): the affinity's colour features are read as if the painting's median boundary
+    /// step ([`Rag::boundary_spread`]) were this ΔE, when it is smaller (gain `spread /
+    /// median`, at most `MAX_COLOUR_GAIN`). The affinity was fitted on paintings whose
+    /// strokes differ by tens of ΔE; in a narrow palette every step between strokes is a few
+    /// ΔE and reads as "same stroke".
+    #[schemars(range(min = 0))]
+    pub spread: f32,
 }
+
+/// The largest gain of `MergeParams::spread` on the colour features.
+pub const MAX_COLOUR_GAIN: f64 = 8.0;
 
 impl Default for MergeParams {
     fn default() -> Self {
@@ -197,6 +208,7 @@ impl Default for MergeParams {
             split: 0.0,
             split_max: 10.0,
             reference: 0,
+            spread: 0.0,
         }
     }
 }
@@ -415,6 +427,10 @@ pub struct Rag {
     /// Boundaries along colour steps for at least this share are not merged by affinity
     /// (above 1: no gate; set with the counts by [`Rag::count_steps`]'s caller).
     pub step_gate: f64,
+    /// The colour features of a pair (`band_dl`, `band_dab`, `mean_de`) are multiplied by
+    /// this (1: as fitted; set by [`merge_regions`] from `spread` and
+    /// [`Rag::boundary_spread`]).
+    pub colour_gain: f64,
 }
 
 impl Rag {
@@ -597,7 +613,40 @@ impl Rag {
             frame_lab,
             light_p95,
             step_gate: f64::INFINITY,
+            colour_gain: 1.0,
         })
+    }
+
+    /// The painting's own colour spread across its boundaries: the median, over the
+    /// boundaries between the graph's regions weighted by their length, of the CIELAB
+    /// distance between the mean colours of the bands on either side (0 without
+    /// boundaries). A painting in distinct paints (or ink on paper) has boundaries of tens of
+    /// ΔE; one in a narrow palette ramp has boundaries of a few ΔE everywhere, its brush
+    /// texture steps included.
+    #[must_use]
+    pub fn boundary_spread(&self) -> f64 {
+        let mut de: Vec<(f64, f64)> = self
+            .links
+            .values()
+            .filter(|l| l.band[0][3] > 0.0 && l.band[1][3] > 0.0)
+            .map(|l| {
+                let m = |s: usize| [0, 1, 2].map(|k| l.band[s][k] / l.band[s][3]);
+                (dist3(m(0), m(1)), l.len)
+            })
+            .collect();
+        if de.is_empty() {
+            return 0.0;
+        }
+        de.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let half = de.iter().map(|d| d.1).sum::<f64>() / 2.0;
+        let mut acc = 0.0;
+        for (d, len) in &de {
+            acc += len;
+            if acc >= half {
+                return *d;
+            }
+        }
+        de[de.len() - 1].0
     }
 
     /// The region (root label) an original label now belongs to.
@@ -648,9 +697,10 @@ impl Rag {
             }
         };
         let (ba, bb) = (side(a, ra), side(b, rb));
-        let band_dl = (ba[0] - bb[0]).abs();
-        let band_dab = (ba[1] - bb[1]).hypot(ba[2] - bb[2]);
-        let mean_de = dist3(ra.mean(), rb.mean());
+        let g = self.colour_gain;
+        let band_dl = g * (ba[0] - bb[0]).abs();
+        let band_dab = g * (ba[1] - bb[1]).hypot(ba[2] - bb[2]);
+        let mean_de = g * dist3(ra.mean(), rb.mean());
         let (ta, tb) = (ra.texture(), rb.texture());
         let ((oa, ca), (ob, cb)) = (ra.flow(), rb.flow());
         let agree = ca * cb * (oa[0] * ob[0] + oa[1] * ob[1]);
@@ -1106,6 +1156,17 @@ pub fn merge_regions(
     let long = painting.width().max(painting.height());
     let band = crate::trapped_ball::px_at_size(p.band, long, p.reference);
     let mut rag = Rag::new(painting, edges, labels, band)?;
+    if p.spread > 0.0 {
+        let median = rag.boundary_spread();
+        rag.colour_gain = if median > 0.0 {
+            (f64::from(p.spread) / median).clamp(1.0, MAX_COLOUR_GAIN)
+        } else {
+            1.0
+        };
+        if std::env::var_os("RELIEVO_DEBUG_SPREAD").is_some() {
+            eprintln!("SPREAD median {median:.2} gain {:.2}", rag.colour_gain);
+        }
+    }
     if p.merge && (p.color_step > 0.0 || split) {
         let mut steps = vec![false; labels.len()];
         if p.color_step > 0.0 {
@@ -1466,6 +1527,42 @@ mod tests {
         )
         .unwrap();
         assert_eq!(*none.iter().max().unwrap(), 3);
+    }
+
+    #[test]
+    fn colour_differences_are_read_against_the_paintings_own_spread() {
+        // Three vertical bands of grey 3 ΔE apart in lightness, no edges: the fitted-like
+        // affinity reads 3 ΔE as "same stroke" and merges everything; read against the
+        // painting's median boundary step of 3 ΔE as if it were 12 ΔE, nothing merges.
+        let (w, h) = (30, 12);
+        let grey = |l: f32| {
+            let f = (l + 16.0) / 116.0;
+            f * f * f
+        };
+        let painting = flat(w, h, |x, _| [grey(50.0 + 3.0 * (x / 10) as f32); 3]);
+        let edges = Image::filled(w, h, 1, 0.0);
+        let labels: Vec<u32> = (0..w * h).map(|i| 1 + (i % w / 10) as u32).collect();
+        let rag = Rag::new(&painting, &edges, &labels, 3).unwrap();
+        assert!((rag.boundary_spread() - 3.0).abs() < 0.05, "{}", rag.boundary_spread());
+        let count = |p: &MergeParams| {
+            *merge_regions(&painting, &edges, &labels, p)
+                .unwrap()
+                .iter()
+                .max()
+                .unwrap()
+        };
+        let p = plain();
+        assert_eq!(count(&p), 1);
+        assert_eq!(count(&MergeParams { spread: 12.0, ..p.clone() }), 3);
+        // A painting whose steps are already at or above `spread` is read as it is.
+        let wide = flat(w, h, |x, _| [grey(30.0 + 20.0 * (x / 10) as f32); 3]);
+        let rag = Rag::new(&wide, &edges, &labels, 3).unwrap();
+        assert!(rag.boundary_spread() > 19.0);
+        let at = |q: &MergeParams| merge_regions(&wide, &edges, &labels, q).unwrap();
+        assert_eq!(at(&p), at(&MergeParams { spread: 12.0, ..p.clone() }));
+        // No boundaries: no spread.
+        let one = vec![1u32; w * h];
+        assert_eq!(Rag::new(&painting, &edges, &one, 3).unwrap().boundary_spread(), 0.0);
     }
 
     #[test]
