@@ -182,7 +182,9 @@ pub struct MergeParams {
     /// step ([`Rag::boundary_spread`]) were this ΔE, when it is smaller (gain `spread /
     /// median`, at most `MAX_COLOUR_GAIN`). The affinity was fitted on paintings whose
     /// strokes differ by tens of ΔE; in a narrow palette every step between strokes is a few
-    /// ΔE and reads as "same stroke".
+    /// ΔE and reads as "same stroke". `graphs/dstroke.ron` sets 24: on the stroke benchmark
+    /// the similar-palette paintings' median step is 2–4 ΔE (gain 6–8), the distinct-palette
+    /// ones' 4–45, the calligraphy's 43–62 (gain 1: unchanged); see `nodes/segment/README.md`.
     #[schemars(range(min = 0))]
     pub spread: f32,
 }
