@@ -39,12 +39,15 @@ const FLOORS: [(&str, f64, f64); 4] = [
 /// measured 0.297/0.192, the other sets as now). Before the colour steps the same samples
 /// measured 0.850/0.828, 0.819/0.854, 0.398/0.345,
 /// 0.156/0.109; on the FORMAT 2 sets (linear-light blend) 0.848/0.829, 0.798/0.788,
-/// 0.443/0.409, 0.241/0.183.
+/// 0.443/0.409, 0.241/0.183. With the colour features read against the painting's own
+/// boundary spread (`segment.merge` `spread: 24`) and sizes relative to the painting
+/// (`reference: 256`, the same at 256 px): painted distinct 0.423/0.355 → 0.426/0.360,
+/// painted similar 0.329/0.207 → 0.367/0.228, calligraphy unchanged.
 const MEASURED: [(f64, f64); 4] = [
     (0.852, 0.828),
     (0.821, 0.841),
-    (0.423, 0.355),
-    (0.329, 0.207),
+    (0.426, 0.360),
+    (0.367, 0.228),
 ];
 
 #[test]

@@ -241,7 +241,10 @@ mod tests {
         let big = Image::from_vec(2 * w, 2 * h, 3, big).unwrap();
         let at_small = net.predict_image(&small, 0).unwrap();
         let at_big = net.predict_image(&big, 64).unwrap();
-        assert_eq!((at_big.width(), at_big.height(), at_big.channels()), (128, 96, 1));
+        assert_eq!(
+            (at_big.width(), at_big.height(), at_big.channels()),
+            (128, 96, 1)
+        );
         // The reduction of the 2× painting is the painting itself, so the enlarged map holds
         // the small map's values at the centres of each 2×2 block's pixels (up to the
         // bilinear mix of neighbours: compare block means).
@@ -261,6 +264,9 @@ mod tests {
         // At the painting's own size (side 0 or a side not below it) it is the plain predict.
         let native = net.predict_image(&big, 0).unwrap();
         assert_eq!(native, net.predict_image(&big, 128).unwrap());
-        assert!(net.predict_image(&Image::from_vec(4, 4, 1, vec![0.5; 16]).unwrap(), 0).is_err());
+        assert!(
+            net.predict_image(&Image::from_vec(4, 4, 1, vec![0.5; 16]).unwrap(), 0)
+                .is_err()
+        );
     }
 }

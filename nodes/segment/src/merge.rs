@@ -1545,7 +1545,11 @@ mod tests {
         let edges = Image::filled(w, h, 1, 0.0);
         let labels: Vec<u32> = (0..w * h).map(|i| 1 + (i % w / 10) as u32).collect();
         let rag = Rag::new(&painting, &edges, &labels, 3).unwrap();
-        assert!((rag.boundary_spread() - 3.0).abs() < 0.05, "{}", rag.boundary_spread());
+        assert!(
+            (rag.boundary_spread() - 3.0).abs() < 0.05,
+            "{}",
+            rag.boundary_spread()
+        );
         let count = |p: &MergeParams| {
             *merge_regions(&painting, &edges, &labels, p)
                 .unwrap()
@@ -1555,16 +1559,33 @@ mod tests {
         };
         let p = plain();
         assert_eq!(count(&p), 1);
-        assert_eq!(count(&MergeParams { spread: 12.0, ..p.clone() }), 3);
+        assert_eq!(
+            count(&MergeParams {
+                spread: 12.0,
+                ..p.clone()
+            }),
+            3
+        );
         // A painting whose steps are already at or above `spread` is read as it is.
         let wide = flat(w, h, |x, _| [grey(30.0 + 20.0 * (x / 10) as f32); 3]);
         let rag = Rag::new(&wide, &edges, &labels, 3).unwrap();
         assert!(rag.boundary_spread() > 19.0);
         let at = |q: &MergeParams| merge_regions(&wide, &edges, &labels, q).unwrap();
-        assert_eq!(at(&p), at(&MergeParams { spread: 12.0, ..p.clone() }));
+        assert_eq!(
+            at(&p),
+            at(&MergeParams {
+                spread: 12.0,
+                ..p.clone()
+            })
+        );
         // No boundaries: no spread.
         let one = vec![1u32; w * h];
-        assert_eq!(Rag::new(&painting, &edges, &one, 3).unwrap().boundary_spread(), 0.0);
+        assert_eq!(
+            Rag::new(&painting, &edges, &one, 3)
+                .unwrap()
+                .boundary_spread(),
+            0.0
+        );
     }
 
     #[test]

@@ -724,11 +724,18 @@ mod tests {
             let scaled = trapped_ball(&ek, wk, hk, &base).unwrap();
             assert_eq!(assert_partition(&scaled), 2, "at {k}x");
             // The same parts: pixel (x, y) at 1× and (kx, ky) at k× agree on which side.
-            assert_ne!(scaled[(10 * k) * wk + 5 * k], scaled[(10 * k) * wk + 50 * k]);
+            assert_ne!(
+                scaled[(10 * k) * wk + 5 * k],
+                scaled[(10 * k) * wk + 50 * k]
+            );
             // In pixels, the ball of radius 2 passes the wider gap (one part) and the larger
             // speck is a region of its own.
             let pixels = trapped_ball(&ek, wk, hk, &TrappedBallParams::default()).unwrap();
-            let (left, right, speck) = ((10 * k) * wk + 5 * k, (10 * k) * wk + 50 * k, (10 * k) * wk + 10 * k);
+            let (left, right, speck) = (
+                (10 * k) * wk + 5 * k,
+                (10 * k) * wk + 50 * k,
+                (10 * k) * wk + 10 * k,
+            );
             assert_eq!(pixels[left], pixels[right], "at {k}x in pixels");
             assert_ne!(pixels[speck], pixels[left], "at {k}x in pixels");
             assert_eq!(scaled[speck], scaled[left], "at {k}x");
