@@ -245,22 +245,27 @@ mod tests {
             (at_big.width(), at_big.height(), at_big.channels()),
             (128, 96, 1)
         );
-        // The reduction of the 2× painting is the painting itself, so the enlarged map holds
-        // the small map's values at the centres of each 2×2 block's pixels (up to the
-        // bilinear mix of neighbours: compare block means).
-        let mut worst = 0.0f32;
+        // The reduction of the 2× painting is the painting, softened by a pixel at the cells'
+        // boundaries (the tent filter's support): the enlarged map's 2×2 block means follow
+        // the small painting's map, and its edges (above 0.5) lie where the small map's do.
+        let b = at_big.as_slice();
+        let (mut diff, mut both, mut either) = (0.0f32, 0usize, 0usize);
         for y in 0..h {
             for x in 0..w {
-                let b = at_big.as_slice();
                 let m = (b[2 * y * 128 + 2 * x]
                     + b[2 * y * 128 + 2 * x + 1]
                     + b[(2 * y + 1) * 128 + 2 * x]
                     + b[(2 * y + 1) * 128 + 2 * x + 1])
                     / 4.0;
-                worst = worst.max((m - at_small.as_slice()[y * w + x]).abs());
+                let v = at_small.as_slice()[y * w + x];
+                diff += (m - v).abs();
+                both += usize::from(m > 0.5 && v > 0.5);
+                either += usize::from(m > 0.5 || v > 0.5);
             }
         }
-        assert!(worst < 0.35, "block means differ by {worst}");
+        let mean = diff / (w * h) as f32;
+        let iou = both as f32 / either.max(1) as f32;
+        assert!(mean < 0.15 && iou > 0.8, "mean {mean}, edge IoU {iou}");
         // At the painting's own size (side 0 or a side not below it) it is the plain predict.
         let native = net.predict_image(&big, 0).unwrap();
         assert_eq!(native, net.predict_image(&big, 128).unwrap());
