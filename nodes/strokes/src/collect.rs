@@ -122,7 +122,9 @@ pub struct CollectParams {
     /// 0.448 / 0.274 at seed 2019, 0.433 / 0.266 → 0.424 / 0.260 at seed 7): there the score
     /// tells fragments of one stroke from touching strokes of one paint little better than
     /// chance (seed 11, distinct palette, score > 1: 54 true merges for 58 false). `merge_above: 0` merges
-    /// more and costs the painted sets and one ink more.
+    /// more and costs the painted sets and one ink more. At 512 px (seed 2019) one ink's
+    /// F1@0.5 with the merge is 0.861 against 0.743 at 256 px. The merge adds about 5 % to
+    /// the graph's time at 512 px (a distinct-palette painting, 227 strokes).
     pub merge: bool,
     /// `Grow` with `merge`: the least score of a merged pair (log-odds; `0`: more likely than
     /// not one stroke).
