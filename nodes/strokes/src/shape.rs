@@ -241,7 +241,18 @@ pub fn cut_candidates(
 /// argue for one.
 #[must_use]
 pub fn cut_score(c: &Cut) -> f32 {
-    let f = [
+    CUT_BIAS
+        + cut_features(c)
+            .iter()
+            .zip(CUT_WEIGHTS)
+            .map(|(x, w)| x * w)
+            .sum::<f32>()
+}
+
+/// The features [`cut_score`] weighs, and the first eleven of [`merge_score`]'s, in the order
+/// of their weights (angles in quarter turns).
+fn cut_features(c: &Cut) -> [f32; 11] {
+    [
         c.area_ratio,
         c.width_ratio,
         c.cut_ratio,
@@ -253,8 +264,7 @@ pub fn cut_score(c: &Cut) -> f32 {
         c.streak_cross / 90.0,
         c.coherence,
         c.colour,
-    ];
-    CUT_BIAS + f.iter().zip(CUT_WEIGHTS).map(|(x, w)| x * w).sum::<f32>()
+    ]
 }
 
 /// [`cut_score`]'s weights, in the order of its features.
@@ -307,23 +317,13 @@ pub fn fragment_pairs(parts: &[Vec<u32>], width: usize, texture: &Texture) -> Ve
 /// streaks off their part's axis or turning at the boundary argue against.
 #[must_use]
 pub fn merge_score(c: &Cut) -> f32 {
-    let f = [
-        c.area_ratio,
-        c.width_ratio,
-        c.cut_ratio,
-        c.elong_min,
-        c.elong_max,
-        c.axis_turn / 90.0,
-        c.streak_turn / 90.0,
-        c.streak_off_axis / 90.0,
-        c.streak_cross / 90.0,
-        c.coherence,
-        c.colour,
+    let extra = [
         c.area_min.max(1e-9).ln(),
         c.area_max.max(1e-9).ln(),
         c.union_elong,
     ];
-    MERGE_BIAS + f.iter().zip(MERGE_WEIGHTS).map(|(x, w)| x * w).sum::<f32>()
+    let f = cut_features(c).into_iter().chain(extra);
+    MERGE_BIAS + f.zip(MERGE_WEIGHTS).map(|(x, w)| x * w).sum::<f32>()
 }
 
 /// [`merge_score`]'s weights, in the order of its features (fitted on seed 11).
