@@ -63,7 +63,9 @@ echo "training data in $dir/train/*, validation in $dir/val/*"
 # The merge models of segment.merge (`relievo train-merge`): a balanced subset of the training
 # paintings (every 13th calligraphy sample at 256 px, every 10th at 512 px, painted samples
 # 0-123, every 10th Algorithm 2 sample), the threshold picked on the calligraphy and painted
-# validation samples. MERGE=1 runs it (about 4 CPU-minutes on 2 cores).
+# validation samples, in the configuration of graphs/dstroke.ron (train-merge's `--graph`;
+# GRAPH=FILE for another, WEIGHTS=FILE for other edge-net weights). MERGE=1 runs it (about
+# 4 CPU-minutes on 2 cores).
 if [ "${MERGE:-0}" = 1 ]; then
     m="$dir/merge_train"
     rm -rf "$m" "$dir/merge_val" && mkdir -p "$m/calligraphy" "$m/painted" "$m/algorithm2" "$dir/merge_val"
@@ -74,6 +76,7 @@ if [ "${MERGE:-0}" = 1 ]; then
     for d in $(ls -d "$dir"/train/algorithm2_256/* | awk 'NR%10==0'); do link "$d" "$m/algorithm2/$(basename "$d")"; done
     link "$dir/val/calligraphy" "$dir/merge_val/calligraphy"
     link "$dir/val/painted" "$dir/merge_val/painted"
-    $bin train-merge --data "$m" --val "$dir/merge_val" --limit 1000 \
+    $bin train-merge --graph "${GRAPH:-graphs/dstroke.ron}" ${WEIGHTS:+--weights "$WEIGHTS"} \
+        --data "$m" --val "$dir/merge_val" --limit 1000 \
         --thresholds 0.2,0.3,0.4,0.5,0.6,0.7 --out "$dir/merge_models.ron"
 fi

@@ -1,17 +1,24 @@
-//! `relievo train-merge --data DIR --val DIR --out FILE`: fits the two logistic models of
-//! `segment.merge` (the merge affinity of adjacent regions, and the background model) on
-//! training paintings with known strokes, and picks the merge threshold on held-out ones.
+//! `relievo train-merge --data DIR --val DIR --out FILE [--graph FILE]`: fits the two logistic
+//! models of `segment.merge` (the merge affinity of adjacent regions, and the background
+//! model) on training paintings with known strokes, and picks the merge threshold on held-out
+//! ones, in the configuration of a DStroke graph (`--graph`, default `graphs/dstroke.ron`).
 //!
-//! Per painting: the edge net's edges (`--weights`, default the shipped net) →
-//! `segment.trapped_ball` (default parameters) → the region adjacency graph. Each region's
-//! true stroke is the majority of the strokes' marked shapes under it
+//! The graph's `edges.predict`, `segment.trapped_ball`, `segment.merge` and
+//! `segment.soft_guided` nodes (found by kind, one of each) give the parameters; every
+//! painting is prepared as the graph runs it: the edge net (the node's `weights`, or
+//! `--weights`) at the node's `side` ([`EdgeNet::predict_image`]) → trapped ball with the
+//! node's parameters ([`segment_edges`]) → the region adjacency graph `segment.merge` builds
+//! with the node's parameters ([`prepare_rag`]: regions split by paint, colour bands at the
+//! painting's size, the colour gain of `spread`, the colour steps counted). Each region's true
+//! stroke is the majority of the strokes' marked shapes under it
 //! ([`relievo_nodes_edgenet::data::shape_labels`]; 0 = background). Pair samples come from
 //! greedy merging on the current model's order where only truly same pairs are merged
 //! ([`relievo_nodes_segment::oracle_pairs`]), for `--rounds` rounds, each refitting the model
 //! on all samples so far; background samples are the regions left after the last round. The
 //! threshold is the one of `--thresholds` with the best mean of mIoU and F1@0.5 over the
 //! validation kinds, scored as the stroke benchmark scores (amodal regions, opacity > 0.5)
-//! after `segment.soft_guided`.
+//! after `segment.merge` with the graph's parameters (only `threshold`, `affinity` and
+//! `background_model` replaced) and `segment.soft_guided` with the graph's.
 //!
 //! Writes `FILE`: a RON struct of `segment.merge` parameters (`threshold`, `affinity`,
 //! `background_model`) and a table of the validation scores per threshold on stdout.
@@ -22,14 +29,16 @@ use std::time::Instant;
 
 use clap::Args;
 use rayon::prelude::*;
+use relievo_node::Params;
 use relievo_nodes_edgenet::EdgeNet;
 use relievo_nodes_edgenet::data::{shape_labels, shape_radius};
+use relievo_nodes_edgenet::nodes::PredictParams;
 use relievo_nodes_image::io::{ChannelMode, DecodeOptions, load};
 use relievo_nodes_metrics::{Regions, evaluate_with};
 use relievo_nodes_segment::merge::{initial_affinity, initial_background};
 use relievo_nodes_segment::{
-    Logistic, MergeParams, Rag, SoftParams, TrappedBallParams, edge_mask, fit_logistic,
-    merge_regions, oracle_pairs, soft_segment, trapped_ball,
+    Logistic, MergeParams, Rag, SoftParams, TrappedBallParams, fit_logistic, merge_regions,
+    oracle_pairs, prepare_rag, segment_edges, soft_segment,
 };
 use relievo_types::{Image, StrokeSet};
 
@@ -47,7 +56,14 @@ pub struct TrainMergeArgs {
     /// Where the fitted parameters go (RON).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
-    /// Edge net weights (`edges.bpk` with its `.json`); default: the shipped net.
+    /// The DStroke graph whose configuration the models are fitted in: its `edges.predict`
+    /// node's `side` and `weights`, its `segment.trapped_ball`, `segment.merge` and
+    /// `segment.soft_guided` nodes' parameters (one node of each kind); the paintings are
+    /// prepared and the thresholds scored as the graph runs them.
+    #[arg(long, value_name = "FILE", default_value = "graphs/dstroke.ron")]
+    pub graph: PathBuf,
+    /// Edge net weights (`edges.bpk` with its `.json`) in place of the graph's `edges`
+    /// node's `weights`.
     #[arg(long, value_name = "FILE")]
     pub weights: Option<PathBuf>,
     /// Use at most this many training paintings (evenly spread over the folders found).
@@ -67,14 +83,75 @@ pub struct TrainMergeArgs {
     pub jobs: usize,
 }
 
+/// The graph's configuration: what `segment.merge` sees and does, and how it is scored.
+struct Config {
+    /// The graph file (for messages and the written RON's comment).
+    graph: PathBuf,
+    /// `edges.predict`'s `side`.
+    side: u32,
+    /// The weights: the graph's or `--weights`; `None`: the shipped net.
+    weights: Option<PathBuf>,
+    trapped: TrappedBallParams,
+    merge: MergeParams,
+    soft: SoftParams,
+}
+
+/// The parameters of the graph's one node of kind `kind`.
+fn node_params<P: Params + Clone>(g: &relievo_graph::Graph, kind: &str) -> Result<P, String> {
+    let found: Vec<&relievo_graph::GraphNode> =
+        g.nodes.iter().filter(|n| n.kind.kind == kind).collect();
+    match found.as_slice() {
+        [n] => Ok(n.params.get::<P>().clone()),
+        [] => Err(format!(
+            "{}: no `{kind}` node (train-merge fits a DStroke graph's segment.merge)",
+            g.file.display()
+        )),
+        many => Err(format!(
+            "{}: {} `{kind}` nodes ({}); train-merge needs exactly one",
+            g.file.display(),
+            many.len(),
+            many.iter()
+                .map(|n| format!("`{}` line {}", n.id, n.line))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
+}
+
+/// Reads the configuration of `a.graph` (and `a.weights`).
+fn config(a: &TrainMergeArgs) -> Result<Config, String> {
+    let g = relievo_graph::load(&a.graph, &crate::registry(), &[]).map_err(|errs| {
+        errs.iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join("\n")
+    })?;
+    let edges: PredictParams = node_params(&g, "edges.predict")?;
+    let weights = match &a.weights {
+        Some(w) => Some(w.clone()),
+        None if edges.weights.is_empty() => None,
+        None => Some(g.resolve(&edges.weights)),
+    };
+    Ok(Config {
+        graph: a.graph.clone(),
+        side: edges.side,
+        weights,
+        trapped: node_params(&g, "segment.trapped_ball")?,
+        merge: node_params(&g, "segment.merge")?,
+        soft: node_params(&g, "segment.soft_guided")?,
+    })
+}
+
 /// One painting, ready for merging.
 struct Prepared {
     kind: String,
     painting: Image,
     edges: Image,
-    labels: Vec<u32>,
+    /// The trapped-ball regions (`segment.merge`'s input).
+    regions: Vec<u32>,
     truth: StrokeSet,
-    /// The true stroke of each trapped-ball region (index = label).
+    /// The true stroke of each region of the merge graph (index = label; regions split
+    /// by paint).
     majority: Vec<u32>,
     rag: Rag,
 }
@@ -89,26 +166,24 @@ fn sample_dirs(dir: &Path) -> Result<Vec<PathBuf>, String> {
         .map_err(|e| e.to_string())
 }
 
-fn prepare(dir: &Path, root: &Path, net: &EdgeNet) -> Result<Prepared, String> {
+fn prepare(dir: &Path, root: &Path, net: &EdgeNet, cfg: &Config) -> Result<Prepared, String> {
+    // As `image.load` with `channels: Rgb` loads it: linear light.
     let lin = DecodeOptions {
         channels: ChannelMode::Rgb,
         ..DecodeOptions::default()
     };
-    let srgb = DecodeOptions {
-        linearize: false,
-        ..lin
-    };
     let pp = dir.join("painting.png");
-    let painting = load(&pp, &lin).map_err(|e| e.to_string())?;
-    let coded = load(&pp, &srgb).map_err(|e| e.to_string())?;
+    let at = |e: String| format!("{}: {e}", pp.display());
+    let painting = load(&pp, &lin).map_err(|e| at(e.to_string()))?;
     let (w, h) = (painting.width(), painting.height());
-    let prob = net
-        .predict(coded.as_slice(), w, h)
-        .map_err(|e| format!("{}: {e}", pp.display()))?;
-    let edges = Image::from_vec(w, h, 1, prob).map_err(|e| e.to_string())?;
-    let labels = trapped_ball(&edge_mask(&edges, 0.5), w, h, &TrappedBallParams::default())
-        .map_err(|e| e.to_string())?;
-    let truth = relievo_nodes_strokes::load_folder(dir).map_err(|e| e.to_string())?;
+    let edges = net
+        .predict_image(&painting, cfg.side)
+        .map_err(|e| at(e.to_string()))?;
+    let (regions, _) =
+        segment_edges(&edges, Some(&painting), &cfg.trapped).map_err(|e| at(e.to_string()))?;
+    let (labels, rag) =
+        prepare_rag(&painting, &edges, &regions, &cfg.merge).map_err(|e| at(e.to_string()))?;
+    let truth = relievo_nodes_strokes::load_folder(dir).map_err(|e| at(e.to_string()))?;
     let shapes = shape_labels(&truth, shape_radius(w.max(h)));
     let n = labels.iter().copied().max().unwrap_or(0) as usize;
     let mut counts: Vec<HashMap<u32, u32>> = vec![HashMap::new(); n + 1];
@@ -123,8 +198,6 @@ fn prepare(dir: &Path, root: &Path, net: &EdgeNet) -> Result<Prepared, String> {
                 .map_or(0, |(&t, _)| t)
         })
         .collect();
-    let rag = Rag::new(&painting, &edges, &labels, MergeParams::default().band)
-        .map_err(|e| e.to_string())?;
     let kind = dir
         .strip_prefix(root)
         .ok()
@@ -137,14 +210,19 @@ fn prepare(dir: &Path, root: &Path, net: &EdgeNet) -> Result<Prepared, String> {
         kind,
         painting,
         edges,
-        labels,
+        regions,
         truth,
         majority,
         rag,
     })
 }
 
-fn prepare_all(dir: &Path, limit: usize, net: &EdgeNet) -> Result<Vec<Prepared>, String> {
+fn prepare_all(
+    dir: &Path,
+    limit: usize,
+    net: &EdgeNet,
+    cfg: &Config,
+) -> Result<Vec<Prepared>, String> {
     let all = sample_dirs(dir)?;
     if all.is_empty() {
         return Err(format!(
@@ -154,12 +232,22 @@ fn prepare_all(dir: &Path, limit: usize, net: &EdgeNet) -> Result<Vec<Prepared>,
     }
     let step = all.len().div_ceil(limit.max(1)).max(1);
     let picked: Vec<&PathBuf> = all.iter().step_by(step).collect();
-    picked.par_iter().map(|d| prepare(d, dir, net)).collect()
+    picked
+        .par_iter()
+        .map(|d| prepare(d, dir, net, cfg))
+        .collect()
 }
 
 fn fmt_model(m: &Logistic) -> String {
     let w: Vec<String> = m.weights.iter().map(|v| format!("{v:.4}")).collect();
     format!("(bias: {:.4}, weights: [{}])", m.bias, w.join(", "))
+}
+
+/// How the RON comment and the log name the edge net's weights.
+fn weights_name(cfg: &Config) -> String {
+    cfg.weights
+        .as_ref()
+        .map_or_else(|| "shipped".to_string(), |w| w.display().to_string())
 }
 
 /// Runs `train-merge`; returns the exit code.
@@ -182,12 +270,19 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
     }
     let t0 = Instant::now();
-    let net: &EdgeNet = match &a.weights {
+    let cfg = config(a)?;
+    let net: &EdgeNet = match &cfg.weights {
         Some(p) => Box::leak(Box::new(relievo_nodes_edgenet::nodes::load_weights(p)?)),
         None => relievo_nodes_edgenet::nodes::bundled()?,
     };
-    let train = prepare_all(&a.data, a.limit, net)?;
-    let val = prepare_all(&a.val, usize::MAX, net)?;
+    eprintln!(
+        "train-merge: in the configuration of {} (edge net {} at side {})",
+        cfg.graph.display(),
+        weights_name(&cfg),
+        cfg.side
+    );
+    let train = prepare_all(&a.data, a.limit, net, &cfg)?;
+    let val = prepare_all(&a.val, usize::MAX, net, &cfg)?;
     eprintln!(
         "train-merge: {} training and {} validation paintings prepared in {:.1} s",
         train.len(),
@@ -265,10 +360,10 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
     let score = |params: &MergeParams| -> Result<Vec<(String, f64, f64)>, String> {
         val.par_iter()
             .map(|p| {
-                let merged = merge_regions(&p.painting, &p.edges, &p.labels, params)
+                let merged = merge_regions(&p.painting, &p.edges, &p.regions, params)
                     .map_err(|e| e.to_string())?;
-                let pred = soft_segment(&p.painting, &merged, &SoftParams::default())
-                    .map_err(|e| e.to_string())?;
+                let pred =
+                    soft_segment(&p.painting, &merged, &cfg.soft).map_err(|e| e.to_string())?;
                 let m =
                     evaluate_with(&pred, &p.truth, Regions::Amodal).map_err(|e| e.to_string())?;
                 Ok((p.kind.clone(), m.mean_iou, m.f1_at_05))
@@ -276,10 +371,11 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
             .collect()
     };
     let mut rows = Vec::new();
+    // The graph's trapped-ball regions as they are (the thesis's segmentation of them).
     let thesis = MergeParams {
         merge: false,
         background: false,
-        ..MergeParams::default()
+        ..cfg.merge.clone()
     };
     rows.push(("thesis (no merge)".to_string(), score(&thesis)?));
     for &t in &a.thresholds {
@@ -287,7 +383,7 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
             affinity: affinity.clone(),
             threshold: t,
             background_model: background.clone(),
-            ..MergeParams::default()
+            ..cfg.merge.clone()
         };
         let s = score(&params)?;
         rows.push((format!("{t}"), s));
@@ -312,9 +408,12 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
         }
     }
     let ron = format!(
-        "// segment.merge parameters fitted by `relievo train-merge` ({} training, {} validation paintings;\n// cells above: mIoU / F1@0.5 per validation kind).\n(\n    threshold: {},\n    affinity: {},\n    background_model: {},\n)\n",
+        "// segment.merge parameters fitted by `relievo train-merge` ({} training, {} validation paintings;\n// cells above: mIoU / F1@0.5 per validation kind), in the configuration of {}\n// (edge net {} at side {}, its segment.trapped_ball, segment.merge and segment.soft_guided parameters).\n(\n    threshold: {},\n    affinity: {},\n    background_model: {},\n)\n",
         train.len(),
         val.len(),
+        cfg.graph.display(),
+        weights_name(&cfg),
+        cfg.side,
         best.1,
         fmt_model(&affinity),
         fmt_model(&background)

@@ -23,12 +23,13 @@ pub mod trapped_ball;
 pub use guided::{ColorGuide, box_sum, guided_filter_color, guided_filter_gray};
 pub use merge::{
     Logistic, MergeParams, PAIR_FEATURES, REGION_FEATURES, Rag, fit_logistic, lab, merge_greedy,
-    merge_greedy_gated, merge_regions, oracle_pairs, paper_gaps,
+    merge_greedy_gated, merge_regions, oracle_pairs, paper_gaps, prepare_rag,
 };
 pub use nodes::register;
 pub use soft::{GuideSpace, SoftParams, hard_strokes, soft_segment};
 pub use split::split_by_paint;
 pub use trapped_ball::{
     SegmentError, TrappedBallParams, edge_mask, edge_mask_hysteresis, fuse_color_edges,
-    labels_to_regions, one_sided_boundaries, px_at_size, regions_to_labels, trapped_ball,
+    labels_to_regions, one_sided_boundaries, px_at_size, regions_to_labels, segment_edges,
+    trapped_ball,
 };

@@ -430,7 +430,7 @@ pub struct Rag {
     /// (above 1: no gate; set with the counts by [`Rag::count_steps`]'s caller).
     pub step_gate: f64,
     /// The colour features of a pair (`band_dl`, `band_dab`, `mean_de`) are multiplied by
-    /// this (1: as fitted; set by [`merge_regions`] from `spread` and
+    /// this (1: as fitted; set by [`prepare_rag`] from `spread` and
     /// [`Rag::boundary_spread`]).
     pub colour_gain: f64,
 }
@@ -1109,26 +1109,9 @@ pub fn oracle_pairs(
     Ok(out)
 }
 
-/// Merges the trapped-ball regions of `labels` into strokes and removes the background (see
-/// the [module documentation](self)). Returns the new label map: stroke regions numbered
-/// `1..=n` in raster order of their first pixel, 0 on the background.
-///
-/// # Errors
-/// [`SegmentError::Shape`] when the sizes differ, [`SegmentError::Params`] for models of
-/// the wrong size or thresholds out of range.
-pub fn merge_regions(
-    painting: &Image,
-    edges: &Image,
-    labels: &[u32],
-    p: &MergeParams,
-) -> Result<Vec<u32>, SegmentError> {
-    // `merge: false` is a threshold no affinity reaches and no speck merging.
-    let (threshold, min_share) = if p.merge {
-        (p.threshold, p.min_share)
-    } else {
-        (f32::INFINITY, 0.0)
-    };
-    let background_model = p.background.then_some(&p.background_model);
+/// The checks of `p` that [`prepare_rag`] and [`merge_regions`] make before any work.
+fn check_params(p: &MergeParams) -> Result<(), SegmentError> {
+    let (threshold, min_share) = effective(p);
     if threshold.is_nan()
         || !(0.0..=1.0).contains(&p.background_threshold)
         || !(0.0..1.0).contains(&min_share)
@@ -1138,9 +1121,44 @@ pub fn merge_regions(
             threshold, p.background_threshold, min_share
         )));
     }
-    if let Some(bg) = background_model {
-        bg.check("the background model", REGION_FEATURES.len())?;
+    if p.background {
+        p.background_model
+            .check("the background model", REGION_FEATURES.len())?;
     }
+    Ok(())
+}
+
+/// The merge threshold and speck share `p` merges with: `merge: false` is a threshold no
+/// affinity reaches and no speck merging.
+fn effective(p: &MergeParams) -> (f32, f32) {
+    if p.merge {
+        (p.threshold, p.min_share)
+    } else {
+        (f32::INFINITY, 0.0)
+    }
+}
+
+/// The region adjacency graph [`merge_regions`] merges on, built as it builds it: the
+/// trapped-ball regions of `labels` first split by their paints (`split`, when `merge` is on;
+/// [`crate::split_by_paint`]), the colour bands `band` wide at the painting's size
+/// ([`crate::px_at_size`] with `reference`), the colour features' gain from `spread`
+/// ([`Rag::colour_gain`] from [`Rag::boundary_spread`]), and the boundaries along the
+/// painting's colour steps and the split's cuts counted ([`Rag::count_steps`], with
+/// [`Rag::step_gate`] set to `step_share`) when `merge` is on. Returns the label map the graph
+/// was built on (the split regions) and the graph, so that `relievo train-merge` fits the
+/// affinity on the features the node computes.
+///
+/// # Errors
+/// [`SegmentError::Shape`] when the sizes differ, [`SegmentError::Params`] for a background
+/// model of the wrong size or thresholds out of range.
+pub fn prepare_rag(
+    painting: &Image,
+    edges: &Image,
+    labels: &[u32],
+    p: &MergeParams,
+) -> Result<(Vec<u32>, Rag), SegmentError> {
+    check_params(p)?;
+    let (_, min_share) = effective(p);
     let total = (painting.width() * painting.height()) as f64;
     let split = p.merge && p.split > 0.0;
     let (labels, cut) = if split {
@@ -1154,10 +1172,9 @@ pub fn merge_regions(
     } else {
         (labels.to_vec(), Vec::new())
     };
-    let labels = &labels[..];
     let long = painting.width().max(painting.height());
     let band = crate::trapped_ball::px_at_size(p.band, long, p.reference);
-    let mut rag = Rag::new(painting, edges, labels, band)?;
+    let mut rag = Rag::new(painting, edges, &labels, band)?;
     if p.spread > 0.0 {
         let median = rag.boundary_spread();
         rag.colour_gain = if median > 0.0 {
@@ -1177,9 +1194,29 @@ pub fn merge_regions(
         for (s, &c) in steps.iter_mut().zip(&cut) {
             *s |= c;
         }
-        rag.count_steps(labels, &steps);
+        rag.count_steps(&labels, &steps);
         rag.step_gate = f64::from(p.step_share);
     }
+    Ok((labels, rag))
+}
+
+/// Merges the trapped-ball regions of `labels` into strokes and removes the background (see
+/// the [module documentation](self)) on the graph [`prepare_rag`] builds. Returns the new
+/// label map: stroke regions numbered `1..=n` in raster order of their first pixel, 0 on the
+/// background.
+///
+/// # Errors
+/// [`SegmentError::Shape`] when the sizes differ, [`SegmentError::Params`] for models of
+/// the wrong size or thresholds out of range.
+pub fn merge_regions(
+    painting: &Image,
+    edges: &Image,
+    labels: &[u32],
+    p: &MergeParams,
+) -> Result<Vec<u32>, SegmentError> {
+    let (labels, mut rag) = prepare_rag(painting, edges, labels, p)?;
+    let (threshold, min_share) = effective(p);
+    let total = (painting.width() * painting.height()) as f64;
     merge_greedy_gated(
         &mut rag,
         &p.affinity,
@@ -1187,15 +1224,17 @@ pub fn merge_regions(
         f64::from(min_share) * total,
         p.contrast,
     )?;
-    let background: Vec<bool> = match background_model {
-        Some(bg) => (0..rag.regs.len() as u32)
+    let background: Vec<bool> = if p.background {
+        (0..rag.regs.len() as u32)
             .map(|r| {
-                rag.alive[r as usize] && bg.prob(&rag.region_features(r)) > p.background_threshold
+                rag.alive[r as usize]
+                    && p.background_model.prob(&rag.region_features(r)) > p.background_threshold
             })
-            .collect(),
-        None => vec![false; rag.regs.len()],
+            .collect()
+    } else {
+        vec![false; rag.regs.len()]
     };
-    let mut merged = rag.relabel(labels, &|r| background[r as usize]);
+    let mut merged = rag.relabel(&labels, &|r| background[r as usize]);
     if p.gaps && p.background {
         paper_gaps(painting, &mut merged);
     }
@@ -1697,6 +1736,117 @@ mod tests {
         let out = merge_regions(&painting, &edges, &labels, &p).unwrap();
         assert_eq!(out[5 * 30 + 20], out[5 * 30 + 21]);
         assert_eq!(*out.iter().max().unwrap(), 3);
+    }
+
+    /// A region (x < 16) beside one region of two flat near paints (about 4 ΔE apart,
+    /// meeting at x = 48, the first about 1 ΔE from the region beside), a strong edge
+    /// between the two regions.
+    fn one_and_two_near_paints() -> (Image, Image, Vec<u32>) {
+        let (w, h) = (80, 16);
+        let painting = flat(w, h, |x, _| match x {
+            0..16 => [0.41, 0.305, 0.10],
+            16..48 => [0.40, 0.30, 0.10],
+            _ => [0.44, 0.33, 0.11],
+        });
+        let edges = Image::from_vec(
+            w,
+            h,
+            1,
+            (0..w * h)
+                .map(|i| if matches!(i % w, 15 | 16) { 0.95 } else { 0.02 })
+                .collect(),
+        )
+        .unwrap();
+        let labels = (0..w * h).map(|i| 1 + u32::from(i % w >= 16)).collect();
+        (painting, edges, labels)
+    }
+
+    #[test]
+    fn merge_regions_merges_on_the_graph_prepare_rag_builds() {
+        let (painting, edges, labels) = one_and_two_near_paints();
+        // `graphs/dstroke.ron`'s configuration: split by paint, bands on a 256-px
+        // painting, colour gain from the spread, colour steps counted.
+        let graph = MergeParams {
+            split: 2.0,
+            reference: 256,
+            spread: 24.0,
+            background: false,
+            gaps: false,
+            ..MergeParams::default()
+        };
+        // No merging: the regions are the graph's, split by paint.
+        let none = MergeParams {
+            threshold: 2.0,
+            min_share: 0.0,
+            ..graph.clone()
+        };
+        let (split, rag) = prepare_rag(&painting, &edges, &labels, &none).unwrap();
+        assert_eq!(
+            split.iter().copied().max(),
+            Some(3),
+            "the near paints are split"
+        );
+        assert_eq!(
+            renumber_keep_zero(&split),
+            merge_regions(&painting, &edges, &labels, &none).unwrap()
+        );
+        assert_eq!(rag.regions().len(), 3);
+        // The split's cut is a colour step the gate keeps, and the colour gain is the
+        // spread over the graph's own median boundary step.
+        let (a, b) = (split[30], split[70]);
+        assert_ne!(a, b);
+        assert!(rag.step_share(a, b) >= 0.5, "{}", rag.step_share(a, b));
+        assert!((rag.step_gate - f64::from(graph.step_share)).abs() < 1e-12);
+        let median = rag.boundary_spread();
+        assert!(median > 0.0 && rag.colour_gain > 1.0, "median {median}");
+        assert!(
+            (rag.colour_gain - (24.0 / median).clamp(1.0, MAX_COLOUR_GAIN)).abs() < 1e-12,
+            "gain {} median {median}",
+            rag.colour_gain
+        );
+        // Merging: the node's result is greedy merging on that graph (with a weak edge
+        // between the regions the simple affinity merges the first two, not across the cut).
+        let weak = Image::filled(painting.width(), painting.height(), 1, 0.02);
+        let mut counts = Vec::new();
+        for (edges, p) in [
+            (&edges, graph.clone()),
+            (
+                &weak,
+                MergeParams {
+                    affinity: simple_affinity(),
+                    threshold: 0.5,
+                    ..graph.clone()
+                },
+            ),
+        ] {
+            let (split, mut rag) = prepare_rag(&painting, edges, &labels, &p).unwrap();
+            let total = (painting.width() * painting.height()) as f64;
+            merge_greedy_gated(
+                &mut rag,
+                &p.affinity,
+                p.threshold,
+                f64::from(p.min_share) * total,
+                p.contrast,
+            )
+            .unwrap();
+            let merged = merge_regions(&painting, edges, &labels, &p).unwrap();
+            assert_eq!(renumber_keep_zero(&rag.relabel(&split, &|_| false)), merged);
+            counts.push(merged.iter().copied().max());
+        }
+        assert_eq!(counts[1], Some(2), "{counts:?}");
+        // Without split, reference and spread, the graph is the plain one of the painting's
+        // regions (what `relievo train-merge` fitted on before it read the graph's
+        // configuration).
+        let bare = MergeParams {
+            color_step: 0.0,
+            ..plain()
+        };
+        let (same, rag) = prepare_rag(&painting, &edges, &labels, &bare).unwrap();
+        assert_eq!(same, labels);
+        let plain_rag = Rag::new(&painting, &edges, &labels, bare.band).unwrap();
+        assert_eq!(rag.pair_features(1, 2), plain_rag.pair_features(1, 2));
+        assert_eq!(rag.region_features(2), plain_rag.region_features(2));
+        assert!(rag.step_gate > 1.0 && (rag.colour_gain - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -1,13 +1,10 @@
 //! The graph nodes of this crate: `segment.trapped_ball`, `segment.merge` and
-//! `segment.soft_guided`, thin adapters over [`crate::trapped_ball()`],
+//! `segment.soft_guided`, thin adapters over [`crate::segment_edges`],
 //! [`crate::merge_regions`] and [`crate::soft_segment`].
 
 use crate::merge::{MergeParams, merge_regions};
 use crate::soft::{SoftParams, soft_segment};
-use crate::trapped_ball::{
-    TrappedBallParams, edge_mask_hysteresis, fuse_color_edges, labels_to_regions,
-    regions_to_labels, trapped_ball,
-};
+use crate::trapped_ball::{TrappedBallParams, labels_to_regions, regions_to_labels, segment_edges};
 use relievo_node::{Io, Node, NodeError, Ports, Registry};
 use relievo_nodes_strokeset::Regions;
 use relievo_nodes_strokeset::overlay::overlay_color;
@@ -73,23 +70,12 @@ impl Node for TrappedBall {
         let inputs = TrappedBallIn::read(io)?;
         let edges = inputs.edges;
         let (w, h) = (edges.width(), edges.height());
-        let mut mask = edge_mask_hysteresis(edges, params.threshold, params.weak);
-        if params.color_step > 0.0 {
-            let Some(painting) = inputs.painting else {
-                return Err(NodeError::msg(
-                    "color_step needs the painting: wire it to the `painting` input",
-                ));
-            };
-            if (painting.width(), painting.height()) != (w, h) {
-                return Err(NodeError::msg(format!(
-                    "the edges are {w}x{h} but the painting is {}x{}",
-                    painting.width(),
-                    painting.height()
-                )));
-            }
-            mask = fuse_color_edges(&mask, painting, params.color_step);
+        if params.color_step > 0.0 && inputs.painting.is_none() {
+            return Err(NodeError::msg(
+                "color_step needs the painting: wire it to the `painting` input",
+            ));
         }
-        let labels = trapped_ball(&mask, w, h, params)?;
+        let (labels, mask) = segment_edges(edges, inputs.painting, params)?;
         TrappedBallOut {
             preview: preview(&labels, &mask, w, h),
             regions: labels_to_regions(&labels, w as u32, h as u32),

@@ -298,6 +298,38 @@ fn neighbours4(i: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
     .flatten()
 }
 
+/// What `segment.trapped_ball` computes: the edge mask of the edge map `edges` at
+/// `threshold` ([`edge_mask_hysteresis`] with `weak`), the colour steps of `painting` added
+/// to it when `color_step` is above 0 ([`fuse_color_edges`]), and its [`trapped_ball`]
+/// regions. Returns the label map and the edge mask.
+///
+/// # Errors
+/// [`SegmentError::Params`] when `color_step` is above 0 without a painting,
+/// [`SegmentError::Shape`] when the painting's size is not the edge map's, and
+/// [`trapped_ball`]'s errors.
+pub fn segment_edges(
+    edges: &Image,
+    painting: Option<&Image>,
+    params: &TrappedBallParams,
+) -> Result<(Vec<u32>, Vec<bool>), SegmentError> {
+    let (w, h) = (edges.width(), edges.height());
+    let mut mask = edge_mask_hysteresis(edges, params.threshold, params.weak);
+    if params.color_step > 0.0 {
+        let painting = painting
+            .ok_or_else(|| SegmentError::Params("color_step needs the painting".to_string()))?;
+        if (painting.width(), painting.height()) != (w, h) {
+            return Err(SegmentError::Shape(format!(
+                "the edges are {w}x{h} but the painting is {}x{}",
+                painting.width(),
+                painting.height()
+            )));
+        }
+        mask = fuse_color_edges(&mask, painting, params.color_step);
+    }
+    let labels = trapped_ball(&mask, w, h, params)?;
+    Ok((labels, mask))
+}
+
 /// 4-connected components of `mask`, numbered from 1 in raster order of their first pixel
 /// (0 off the mask), by the raster toolkit's [`label_components`]. Returns the map and the
 /// number of components.
