@@ -13,7 +13,8 @@
 //! stroke is the majority of the strokes' marked shapes under it
 //! ([`relievo_nodes_edgenet::data::shape_labels`]; 0 = background). Pair samples come from
 //! greedy merging on the current model's order where only truly same pairs are merged
-//! ([`relievo_nodes_segment::oracle_pairs`]), for `--rounds` rounds, each refitting the model
+//! ([`relievo_nodes_segment::oracle_pairs`]; across the node's colour-step and contrast gates
+//! too unless `--gated-samples`), for `--rounds` rounds, each refitting the model
 //! on all samples so far; background samples are the regions left after the last round. The
 //! threshold is the one of `--thresholds` with the best mean of mIoU and F1@0.5 over the
 //! validation kinds, scored as the stroke benchmark scores (amodal regions, opacity > 0.5)
@@ -66,6 +67,13 @@ pub struct TrainMergeArgs {
     /// node's `weights`.
     #[arg(long, value_name = "FILE")]
     pub weights: Option<PathBuf>,
+    /// Leave out of the pair samples (and of the oracle's merging) the pairs the merge
+    /// node's gates keep apart (boundaries along colour steps, `step_share`, or of high
+    /// `contrast`), which it never merges by affinity. Default: those are sampled too. On
+    /// the training data of `bench/dstroke_train_data.sh` both picked threshold 0.1 with
+    /// validation means of 0.523 (left out) and 0.525 (sampled).
+    #[arg(long)]
+    pub gated_samples: bool,
     /// Use at most this many training paintings (evenly spread over the folders found).
     #[arg(long, default_value_t = 400)]
     pub limit: usize,
@@ -301,7 +309,13 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
             .map(|p| {
                 let mut rag = p.rag.clone();
                 let maj = &p.majority;
-                let s = oracle_pairs(&mut rag, &affinity, &|r| maj[r as usize], 0.02)
+                let contrast = if a.gated_samples {
+                    cfg.merge.contrast
+                } else {
+                    rag.step_gate = f64::INFINITY;
+                    0.0
+                };
+                let s = oracle_pairs(&mut rag, &affinity, &|r| maj[r as usize], 0.02, contrast)
                     .map_err(|e| e.to_string())?;
                 let bg = if last {
                     rag.regions()

@@ -812,6 +812,19 @@ impl Rag {
         l.steps / l.len.max(1.0)
     }
 
+    /// Whether adjacent regions `a` and `b` are kept apart whatever their affinity: their
+    /// boundary's contrast ([`Rag::contrast`]) is above `contrast` (0: no such gate), or it
+    /// runs along colour steps for at least [`Rag::step_gate`] of its length.
+    ///
+    /// # Panics
+    /// When `a` and `b` are not adjacent live regions.
+    #[must_use]
+    pub fn gated(&self, a: u32, b: u32, contrast: f32) -> bool {
+        let gate = f64::from(contrast);
+        (gate > 0.0 && self.contrast(a, b) > gate)
+            || (self.step_gate <= 1.0 && self.step_share(a, b) >= self.step_gate)
+    }
+
     /// The region features [`REGION_FEATURES`] of region `r`.
     #[must_use]
     pub fn region_features(&self, r: u32) -> Vec<f32> {
@@ -960,13 +973,9 @@ pub fn merge_greedy_gated(
     affinity.check("the merge affinity", PAIR_FEATURES.len())?;
     let mut version = vec![0u32; rag.regs.len()];
     let mut heap = BinaryHeap::new();
-    let gate = f64::from(contrast);
-    let step_gate = rag.step_gate;
     let push = |heap: &mut BinaryHeap<Cand>, rag: &Rag, version: &[u32], a: u32, b: u32| {
         let (a, b) = key(a, b);
-        let p = if (gate > 0.0 && rag.contrast(a, b) > gate)
-            || (step_gate <= 1.0 && rag.step_share(a, b) >= step_gate)
-        {
+        let p = if rag.gated(a, b, contrast) {
             0.0
         } else {
             affinity.prob(&rag.pair_features(a, b))
@@ -1054,8 +1063,10 @@ pub fn merge_greedy_gated(
 /// on the current model's trajectory, so that the samples look like the pairs the model
 /// meets, merged regions included). Every pair taken from the queue while its affinity is at
 /// least `floor` is a sample `(features, same stroke)`. `truth(r)` names the true stroke of
-/// original region `r` (0 = background; two background pieces count as one stroke). Leaves
-/// `rag` oracle-merged.
+/// original region `r` (0 = background; two background pieces count as one stroke). Pairs
+/// [`merge_greedy_gated`] never merges by affinity ([`Rag::gated`] with `contrast` and the
+/// graph's [`Rag::step_gate`]) are neither samples nor merged, as on the node's trajectory.
+/// Leaves `rag` oracle-merged.
 ///
 /// # Errors
 /// [`SegmentError::Params`] for a model of the wrong size.
@@ -1064,12 +1075,16 @@ pub fn oracle_pairs(
     affinity: &Logistic,
     truth: &dyn Fn(u32) -> u32,
     floor: f32,
+    contrast: f32,
 ) -> Result<Vec<(Vec<f32>, bool)>, SegmentError> {
     affinity.check("the merge affinity", PAIR_FEATURES.len())?;
     let mut version = vec![0u32; rag.regs.len()];
     let mut heap = BinaryHeap::new();
     let push = |heap: &mut BinaryHeap<Cand>, rag: &Rag, version: &[u32], a: u32, b: u32| {
         let (a, b) = key(a, b);
+        if rag.gated(a, b, contrast) {
+            return;
+        }
         let p = affinity.prob(&rag.pair_features(a, b));
         heap.push(Cand {
             p: p.max(0.0).to_bits(),
@@ -1847,6 +1862,37 @@ mod tests {
         assert_eq!(rag.pair_features(1, 2), plain_rag.pair_features(1, 2));
         assert_eq!(rag.region_features(2), plain_rag.region_features(2));
         assert!(rag.step_gate > 1.0 && (rag.colour_gain - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn oracle_samples_leave_out_the_pairs_the_gates_keep_apart() {
+        let (painting, edges, labels) = one_and_two_near_paints();
+        let weak = Image::filled(painting.width(), painting.height(), 1, 0.02);
+        let p = MergeParams {
+            split: 2.0,
+            min_share: 0.0,
+            ..plain()
+        };
+        let (split, rag) = prepare_rag(&painting, &weak, &labels, &p).unwrap();
+        let (a, b) = (split[30], split[70]);
+        assert!(rag.gated(a, b, 0.0));
+        // One truth for all: every pair the oracle takes is a merge.
+        let all_one = |_: u32| 1;
+        let mut free = rag.clone();
+        free.step_gate = f64::INFINITY;
+        let ungated = oracle_pairs(&mut free, &simple_affinity(), &all_one, 0.02, 0.0).unwrap();
+        assert_eq!(ungated.len(), 2, "both boundaries sampled and merged");
+        let mut gated = rag.clone();
+        let samples = oracle_pairs(&mut gated, &simple_affinity(), &all_one, 0.02, 0.0).unwrap();
+        assert_eq!(samples.len(), 1, "the cut is neither sampled nor merged");
+        assert_ne!(gated.find(a), gated.find(b));
+        // The contrast gate too.
+        let mut c = free.clone();
+        assert!(
+            oracle_pairs(&mut c, &simple_affinity(), &all_one, 0.02, 1e-6)
+                .unwrap()
+                .is_empty()
+        );
     }
 
     #[test]
