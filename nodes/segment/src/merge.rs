@@ -1866,7 +1866,7 @@ mod tests {
 
     #[test]
     fn oracle_samples_leave_out_the_pairs_the_gates_keep_apart() {
-        let (painting, edges, labels) = one_and_two_near_paints();
+        let (painting, _, labels) = one_and_two_near_paints();
         let weak = Image::filled(painting.width(), painting.height(), 1, 0.02);
         let p = MergeParams {
             split: 2.0,
