@@ -69,9 +69,10 @@ pub struct TrainMergeArgs {
     pub weights: Option<PathBuf>,
     /// Leave out of the pair samples (and of the oracle's merging) the pairs the merge
     /// node's gates keep apart (boundaries along colour steps, `step_share`, or of high
-    /// `contrast`), which it never merges by affinity. Default: those are sampled too. On
-    /// the training data of `bench/dstroke_train_data.sh` both picked threshold 0.1 with
-    /// validation means of 0.523 (left out) and 0.525 (sampled).
+    /// `contrast`), which it never merges by affinity. Default: those are sampled too (on
+    /// the data of `bench/dstroke_train_data.sh` leaving them out gave a slightly lower
+    /// validation mean: 0.523 against 0.525 with the shipped edge net, 0.558 against 0.562
+    /// with a retrained one).
     #[arg(long)]
     pub gated_samples: bool,
     /// Use at most this many training paintings (evenly spread over the folders found).
