@@ -18,6 +18,29 @@ pub const BUNDLED_INFO: &str = include_str!("../weights/edges_cpu.json");
 /// its `VERSION`, so a test pins this hash: new weights must come with a new `VERSION`.
 pub const BUNDLED_BLAKE3: &str = "c037fbb3e3936a9dd2e68ff552ada52886c987950e65cdfd4516e11c2df10718";
 
+/// The shipped edge net fine-tuned on paintings like the stroke benchmark's (brush-textured
+/// calligraphy, layered painting with real brush tips; `weights/edges_realistic.json` and
+/// `weights/README.md` say how), [`ShippedNet::Realistic`].
+pub const REALISTIC_WEIGHTS: &[u8] = include_bytes!("../weights/edges_realistic.bpk");
+/// The sidecar of [`REALISTIC_WEIGHTS`].
+pub const REALISTIC_INFO: &str = include_str!("../weights/edges_realistic.json");
+/// blake3 of [`REALISTIC_WEIGHTS`], pinned like [`BUNDLED_BLAKE3`].
+pub const REALISTIC_BLAKE3: &str = "0b388dd4b58cfec401ca9971f49418e87de9efd9e26faa78c0a0e507e2fd2c17";
+
+/// Which shipped net `edges.predict` runs when its `weights` is empty.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum ShippedNet {
+    /// Trained on Algorithm 2's paintings (thesis §5.1), as the thesis trains it
+    /// (`weights/edges_cpu.bpk`).
+    #[default]
+    Algorithm2,
+    /// `Algorithm2` fine-tuned on paintings like the stroke benchmark's
+    /// (`weights/edges_realistic.bpk`): on `relievo bench-strokes` (256 px, 8 per set) mIoU
+    /// 0.823 → 0.844, 0.797 → 0.803, 0.429 → 0.448, 0.382 → 0.407 through
+    /// `graphs/dstroke.ron`; on Algorithm 2's own paintings it is worse (0.287 → 0.266).
+    Realistic,
+}
+
 /// Registers `edges.predict`.
 pub fn register(r: &mut Registry) {
     r.add::<Predict>();
@@ -28,10 +51,23 @@ pub fn register(r: &mut Registry) {
 /// # Errors
 /// When the bundled files are corrupt (a build problem).
 pub fn bundled() -> Result<&'static EdgeNet, String> {
-    static NET: OnceLock<Result<EdgeNet, String>> = OnceLock::new();
-    NET.get_or_init(|| {
-        let info: WeightsInfo = serde_json::from_str(BUNDLED_INFO).map_err(|e| e.to_string())?;
-        EdgeNet::from_bytes(info.net, BUNDLED_WEIGHTS).map_err(|e| e.to_string())
+    shipped(ShippedNet::Algorithm2)
+}
+
+/// A shipped edge net, loaded once per process.
+///
+/// # Errors
+/// When the bundled files are corrupt (a build problem).
+pub fn shipped(which: ShippedNet) -> Result<&'static EdgeNet, String> {
+    static ALGORITHM2: OnceLock<Result<EdgeNet, String>> = OnceLock::new();
+    static REALISTIC: OnceLock<Result<EdgeNet, String>> = OnceLock::new();
+    let (cell, info, bytes) = match which {
+        ShippedNet::Algorithm2 => (&ALGORITHM2, BUNDLED_INFO, BUNDLED_WEIGHTS),
+        ShippedNet::Realistic => (&REALISTIC, REALISTIC_INFO, REALISTIC_WEIGHTS),
+    };
+    cell.get_or_init(|| {
+        let info: WeightsInfo = serde_json::from_str(info).map_err(|e| e.to_string())?;
+        EdgeNet::from_bytes(info.net, bytes).map_err(|e| e.to_string())
     })
     .as_ref()
     .map_err(Clone::clone)
@@ -56,8 +92,12 @@ pub fn load_weights(path: &std::path::Path) -> Result<EdgeNet, String> {
 #[serde(default, deny_unknown_fields)]
 pub struct PredictParams {
     /// Weights file (`edges.bpk` from `relievo train-edges`, with its `edges.json` beside
-    /// it), relative to the graph file. Empty: the CPU weights shipped with relievo.
+    /// it), relative to the graph file. Empty: the shipped net named by `net`.
     pub weights: String,
+    /// The shipped net when `weights` is empty: `Algorithm2` (the default: trained on the
+    /// thesis's Algorithm 2 paintings) or `Realistic` (fine-tuned on brush-textured
+    /// calligraphy and layered brush-tip paintings; what `graphs/dstroke.ron` uses).
+    pub net: ShippedNet,
     /// Working side in pixels: a painting whose longer side is above it is seen by the net
     /// reduced to it (aspect kept) and the edge map enlarged back (`EdgeNet::predict_image`),
     /// so the net sees brush work at the scale it was trained on (256-pixel paintings).
@@ -74,6 +114,7 @@ impl Default for PredictParams {
     fn default() -> Self {
         PredictParams {
             weights: String::new(),
+            net: ShippedNet::Algorithm2,
             side: 256,
         }
     }
@@ -100,7 +141,7 @@ relievo_node::outputs! {
 pub struct Predict;
 impl Node for Predict {
     const KIND: &'static str = "edges.predict";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = "Stroke edges of a painting by the DStroke edge net (thesis §5.2, pix2pix U-Net).\n\
         The painting (linear RGB) is sRGB-encoded, padded by reflection to the net's multiple \
         and passed through the generator; `edges` is the edge probability (G(x) + 1) / 2 per \
@@ -111,10 +152,13 @@ impl Node for Predict {
         PredictOut::declare(p);
     }
     fn reads(params: &PredictParams) -> Vec<String> {
+        // The sizes of the net are in the `.json` beside the weights: a change to either file
+        // makes the node stale.
         if params.weights.is_empty() {
             Vec::new()
         } else {
-            vec![params.weights.clone()]
+            let side = std::path::Path::new(&params.weights).with_extension("json");
+            vec![params.weights.clone(), side.to_string_lossy().into_owned()]
         }
     }
     fn run(params: &PredictParams, io: &mut Io<'_>) -> Result<(), NodeError> {
@@ -127,7 +171,7 @@ impl Node for Predict {
         }
         let loaded;
         let net = if params.weights.is_empty() {
-            bundled().map_err(NodeError::msg)?
+            shipped(params.net).map_err(NodeError::msg)?
         } else {
             loaded = load_weights(&io.resolve(&params.weights)).map_err(NodeError::msg)?;
             &loaded
@@ -156,6 +200,12 @@ mod tests {
             "weights/edges_cpu.bpk changed: set BUNDLED_BLAKE3 and bump Predict::VERSION"
         );
         assert!(bundled().is_ok());
+        let hash = blake3::hash(REALISTIC_WEIGHTS).to_hex().to_string();
+        assert_eq!(
+            hash, REALISTIC_BLAKE3,
+            "weights/edges_realistic.bpk changed: set REALISTIC_BLAKE3 and bump Predict::VERSION"
+        );
+        assert!(shipped(ShippedNet::Realistic).is_ok());
     }
 
     #[test]
