@@ -5,8 +5,8 @@
 //!
 //! The graph's `edges.predict`, `segment.trapped_ball`, `segment.merge` and
 //! `segment.soft_guided` nodes (found by kind, one of each) give the parameters; every
-//! painting is prepared as the graph runs it: the edge net (the node's `weights`, or
-//! `--weights`) at the node's `side` ([`EdgeNet::predict_image`]) → trapped ball with the
+//! painting is prepared as the graph runs it: the edge net (the node's `weights` or shipped
+//! `net`, or `--weights`) at the node's `side` ([`EdgeNet::predict_image`]) → trapped ball with the
 //! node's parameters ([`segment_edges`]) → the region adjacency graph `segment.merge` builds
 //! with the node's parameters ([`prepare_rag`]: regions split by paint, colour bands at the
 //! painting's size, the colour gain of `spread`, the colour steps counted). Each region's true
@@ -33,7 +33,7 @@ use rayon::prelude::*;
 use relievo_node::Params;
 use relievo_nodes_edgenet::EdgeNet;
 use relievo_nodes_edgenet::data::{shape_labels, shape_radius};
-use relievo_nodes_edgenet::nodes::PredictParams;
+use relievo_nodes_edgenet::nodes::{PredictParams, ShippedNet};
 use relievo_nodes_image::io::{ChannelMode, DecodeOptions, load};
 use relievo_nodes_metrics::{Regions, evaluate_with};
 use relievo_nodes_segment::merge::{initial_affinity, initial_background};
@@ -58,13 +58,13 @@ pub struct TrainMergeArgs {
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
     /// The DStroke graph whose configuration the models are fitted in: its `edges.predict`
-    /// node's `side` and `weights`, its `segment.trapped_ball`, `segment.merge` and
+    /// node's `side` and `weights` (or shipped `net`), its `segment.trapped_ball`, `segment.merge` and
     /// `segment.soft_guided` nodes' parameters (one node of each kind); the paintings are
     /// prepared and the thresholds scored as the graph runs them.
     #[arg(long, value_name = "FILE", default_value = "graphs/dstroke.ron")]
     pub graph: PathBuf,
     /// Edge net weights (`edges.bpk` with its `.json`) in place of the graph's `edges`
-    /// node's `weights`.
+    /// node's `weights` or `net`.
     #[arg(long, value_name = "FILE")]
     pub weights: Option<PathBuf>,
     /// Leave out of the pair samples (and of the oracle's merging) the pairs the merge
@@ -98,8 +98,10 @@ struct Config {
     graph: PathBuf,
     /// `edges.predict`'s `side`.
     side: u32,
-    /// The weights: the graph's or `--weights`; `None`: the shipped net.
+    /// The weights file: `--weights` or the graph's; `None`: the shipped net `net`.
     weights: Option<PathBuf>,
+    /// `edges.predict`'s `net`.
+    net: ShippedNet,
     trapped: TrappedBallParams,
     merge: MergeParams,
     soft: SoftParams,
@@ -145,6 +147,7 @@ fn config(a: &TrainMergeArgs) -> Result<Config, String> {
         graph: a.graph.clone(),
         side: edges.side,
         weights,
+        net: edges.net,
         trapped: node_params(&g, "segment.trapped_ball")?,
         merge: node_params(&g, "segment.merge")?,
         soft: node_params(&g, "segment.soft_guided")?,
@@ -254,9 +257,10 @@ fn fmt_model(m: &Logistic) -> String {
 
 /// How the RON comment and the log name the edge net's weights.
 fn weights_name(cfg: &Config) -> String {
-    cfg.weights
-        .as_ref()
-        .map_or_else(|| "shipped".to_string(), |w| w.display().to_string())
+    cfg.weights.as_ref().map_or_else(
+        || format!("shipped {:?}", cfg.net),
+        |w| w.display().to_string(),
+    )
 }
 
 /// Runs `train-merge`; returns the exit code.
@@ -282,7 +286,7 @@ fn run(a: &TrainMergeArgs) -> Result<(), String> {
     let cfg = config(a)?;
     let net: &EdgeNet = match &cfg.weights {
         Some(p) => Box::leak(Box::new(relievo_nodes_edgenet::nodes::load_weights(p)?)),
-        None => relievo_nodes_edgenet::nodes::bundled()?,
+        None => relievo_nodes_edgenet::nodes::shipped(cfg.net)?,
     };
     eprintln!(
         "train-merge: in the configuration of {} (edge net {} at side {})",
