@@ -18,18 +18,19 @@ const FLOORS: [(&str, f64, f64); 4] = [
         MEASURED[0].0 - 0.04,
         MEASURED[0].1 - 0.05,
     ),
-    // F1: the floor before the colour steps (0.854 measured - 0.05) is kept, never lowered.
-    ("calligraphy_one_ink", MEASURED[1].0 - 0.04, 0.804),
+    (
+        "calligraphy_one_ink",
+        MEASURED[1].0 - 0.04,
+        MEASURED[1].1 - 0.05,
+    ),
     (
         "painted_distinct",
         MEASURED[2].0 - 0.04,
         MEASURED[2].1 - 0.04,
     ),
-    (
-        "painted_similar",
-        MEASURED[3].0 - 0.04,
-        MEASURED[3].1 - 0.04,
-    ),
+    // F1: the floor before the fine-tuned edge net (0.228 measured - 0.04) is kept, never
+    // lowered.
+    ("painted_similar", MEASURED[3].0 - 0.04, 0.188),
 ];
 
 /// What `relievo bench-strokes --count 2 --graph graphs/dstroke.ron` printed (mIoU, F1@0.5),
@@ -42,12 +43,15 @@ const FLOORS: [(&str, f64, f64); 4] = [
 /// 0.443/0.409, 0.241/0.183. With the colour features read against the painting's own
 /// boundary spread (`segment.merge` `spread: 24`) and sizes relative to the painting
 /// (`reference: 256`, the same at 256 px): painted distinct 0.423/0.355 → 0.426/0.360,
-/// painted similar 0.329/0.207 → 0.367/0.228, calligraphy unchanged.
+/// painted similar 0.329/0.207 → 0.367/0.228, calligraphy unchanged. With the edge net
+/// fine-tuned on paintings like the benchmark's (`edges_realistic.bpk`; before it the numbers
+/// above): 0.852/0.828 → 0.897/0.882, 0.821/0.841 → 0.843/0.900, 0.426/0.360 → 0.459/0.386,
+/// 0.367/0.228 → 0.374/0.204.
 const MEASURED: [(f64, f64); 4] = [
-    (0.852, 0.828),
-    (0.821, 0.841),
-    (0.426, 0.360),
-    (0.367, 0.228),
+    (0.897, 0.882),
+    (0.843, 0.900),
+    (0.459, 0.386),
+    (0.374, 0.204),
 ];
 
 #[test]
