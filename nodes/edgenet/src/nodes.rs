@@ -25,7 +25,8 @@ pub const REALISTIC_WEIGHTS: &[u8] = include_bytes!("../weights/edges_realistic.
 /// The sidecar of [`REALISTIC_WEIGHTS`].
 pub const REALISTIC_INFO: &str = include_str!("../weights/edges_realistic.json");
 /// blake3 of [`REALISTIC_WEIGHTS`], pinned like [`BUNDLED_BLAKE3`].
-pub const REALISTIC_BLAKE3: &str = "0b388dd4b58cfec401ca9971f49418e87de9efd9e26faa78c0a0e507e2fd2c17";
+pub const REALISTIC_BLAKE3: &str =
+    "0b388dd4b58cfec401ca9971f49418e87de9efd9e26faa78c0a0e507e2fd2c17";
 
 /// Which shipped net `edges.predict` runs when its `weights` is empty.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
