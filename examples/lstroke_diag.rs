@@ -147,6 +147,7 @@ fn run_variant(s: &Sample, v: &Variant) -> StrokeSet {
         extent: v.level,
         persistence: v.p,
         seed_area: ((v.seed * n as f64).round() as usize).max(1),
+        isolated_area: 0,
     };
     let m = s.palette.len() - 1;
     let stacked: Vec<f32> = (0..n)
@@ -183,6 +184,7 @@ fn run_variant(s: &Sample, v: &Variant) -> StrokeSet {
         }),
         shape: None,
         merge: None,
+        join: None,
     };
     collect_grown(
         &regions,
@@ -229,6 +231,7 @@ fn probe(s: &Sample) -> StrokeSet {
         crossings: None,
         shape: None,
         merge: None,
+        join: None,
     };
     collect_grown(
         &regions,

@@ -14,7 +14,7 @@
 //!    components meet at level `g` and *both* are significant — at least `seed_area` pixels and
 //!    a peak at least `persistence` above `g` (their *dynamics*, the depth of the opacity valley
 //!    between them) — they are two strokes, and each becomes a seed as it is at that moment.
-//!    A component that is never split off is one seed. Shallow valleys (bristle streaks, the
+//!    A component that is never split off is one seed (if at least `isolated_area` large). Shallow valleys (bristle streaks, the
 //!    opacity ripple along a stroke) do not split; the valley where two soft strokes meet, or a
 //!    coherent line closing off a region, does.
 //! 2. **Extent** ([`grow_to_extent`]). Every pixel of the layer with `α > τ` (the stroke's
@@ -92,6 +92,12 @@ pub struct SeedParams {
     pub persistence: f32,
     /// Least size of a seed, in pixels.
     pub seed_area: usize,
+    /// Least size, in pixels, of a component that is never split off (one that neither valley
+    /// nor line ever joins to another) to be a seed of its own; smaller ones are left to the
+    /// watershed, which gives them to the stroke next to them. 0: every such component is a
+    /// seed. An edge map's lines at the layer's minimum close off small pockets (bristle marks,
+    /// the part of a stroke under a crossing one) that are no strokes.
+    pub isolated_area: usize,
 }
 
 /// Opacity with the coherent lines at the layer's minimum (Eq. 4.10), or the opacity itself.
@@ -214,7 +220,8 @@ pub fn persistence_seeds(alpha: &[f32], w: usize, h: usize, p: &SeedParams) -> V
         }
     }
     for &q in &order {
-        if parent[q as usize] == q && !split[q as usize] {
+        let qi = q as usize;
+        if parent[qi] == q && !split[qi] && area[qi] as usize >= p.isolated_area {
             seeds.push(collect_list(&head, &next, q));
         }
     }
@@ -390,6 +397,7 @@ mod tests {
                 extent: 0.5,
                 persistence: 0.15,
                 seed_area: side * side / 2000,
+                isolated_area: 0,
             },
             ExtentParams {
                 extent: 0.5,
@@ -437,6 +445,41 @@ mod tests {
         let strokes = grow_to_extent(&a, &a, &seeds, side, side, &ep);
         assert_eq!(strokes.len(), 1);
         assert_eq!(strokes[0].hard.len(), 30 * 76);
+    }
+
+    #[test]
+    fn a_small_pocket_closed_off_by_lines_is_no_seed_of_its_own() {
+        // A flat layer with a small square pocket closed off by a line ring: every component
+        // is a seed by default; with `isolated_area` above the pocket it is none, and the
+        // growth gives it to the stroke around it.
+        let side = 64;
+        let a: Vec<f32> = (0..side * side)
+            .map(|q| {
+                let (x, y) = (q % side, q / side);
+                if (4..60).contains(&x) && (4..60).contains(&y) {
+                    0.9
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let ring = |x: usize, y: usize| {
+            (20..=26).contains(&x)
+                && (20..=26).contains(&y)
+                && (x == 20 || x == 26 || y == 20 || y == 26)
+        };
+        let lines: Vec<bool> = (0..side * side).map(|q| ring(q % side, q / side)).collect();
+        let flood = with_lines(&a, Some(&lines));
+        let (mut sp, ep) = params(side);
+        sp.seed_area = 4;
+        let seeds = persistence_seeds(&flood, side, side, &sp);
+        assert_eq!(seeds.len(), 2, "outside and the 5 x 5 pocket");
+        sp.isolated_area = 26;
+        let seeds = persistence_seeds(&flood, side, side, &sp);
+        assert_eq!(seeds.len(), 1);
+        let strokes = grow_to_extent(&a, &flood, &seeds, side, side, &ep);
+        assert_eq!(strokes.len(), 1, "the pocket joined the stroke around it");
+        assert_eq!(strokes[0].hard.len(), 56 * 56);
     }
 
     #[test]

@@ -87,6 +87,17 @@ pub struct CoherentMserParams {
     pub persistence: f32,
     /// `Valleys`: the least size of a seed, as a fraction of the painting's pixels.
     pub seed_area: f64,
+    /// `Valleys`: the least size, as a fraction of the painting's pixels, of a part of a layer
+    /// that no valley or line ever joins to another to be a seed of its own; smaller ones go
+    /// to the stroke next to them when strokes.collect grows the seeds. 0 (the default): every
+    /// such part is a seed. With an edge map's lines at the layer's minimum
+    /// (`graphs/lstroke.ron`: 10⁻³, 65 px at 256 px) the lines close off small pockets
+    /// (bristle marks, the part of a stroke under a crossing one) that are no strokes: on
+    /// `relievo bench-strokes` (256 px, 8 per set) the distinct-palette painted set has
+    /// 536 strokes for 232 with 0 (mIoU / F1@0.5 0.445 / 0.198), 368 with 10⁻³
+    /// (0.466 / 0.287).
+    #[schemars(range(min = 0, max = 1))]
+    pub isolated_area: f64,
     /// `Valleys`: the extent level τ: only opacities above it take part (a stroke's pixel set
     /// is `α > τ`).
     pub extent: f32,
@@ -125,6 +136,7 @@ impl Default for CoherentMserParams {
             select: Select::Valleys,
             persistence: 0.3,
             seed_area: 2e-4,
+            isolated_area: 0.0,
             extent: 0.5,
             lines_at_minimum: false,
             ground_share: 0.5,

@@ -160,6 +160,7 @@ impl Node for MserCoherent {
         if params.select == Select::Valleys {
             check_unit("persistence", f64::from(params.persistence))?;
             check_unit("seed_area", params.seed_area)?;
+            check_unit("isolated_area", params.isolated_area)?;
             check_unit("extent", f64::from(params.extent))?;
             check_unit("ground_share", params.ground_share)?;
         }
@@ -167,6 +168,11 @@ impl Node for MserCoherent {
             extent: params.extent,
             persistence: params.persistence,
             seed_area: area_px(params.seed_area, w * h),
+            isolated_area: if params.isolated_area > 0.0 {
+                area_px(params.isolated_area, w * h)
+            } else {
+                0
+            },
         };
         let mut all = Regions {
             width: w as u32,

@@ -409,6 +409,7 @@ fn watershed(pixels: &[u32], width: usize, p: &ShapeParams) -> Option<Split> {
             // A bulge smaller than half a part is no stroke of its own (and would veto the
             // split below): not a marker.
             seed_area: (p.min_part / 2).max(1),
+            isolated_area: 0,
         },
     );
     if seeds.len() < 2 {
