@@ -1,6 +1,7 @@
 //! From per-layer regions to the stroke set (thesis §4.2: each MSER region of a layer's opacity
 //! is a brush stroke of that layer's colour).
 
+use crate::crossed::{JoinParams, STEP_REACH, join_crossed, srgb_colours};
 use crate::crossing::{CrossingParams, split_crossings};
 use crate::extent::{ExtentParams, LayerStroke, grow_to_extent, with_lines};
 use crate::regions::{NO_LAYER, Regions};
@@ -129,6 +130,33 @@ pub struct CollectParams {
     /// `Grow` with `merge`: the least score of a merged pair (log-odds; `0`: more likely than
     /// not one stroke).
     pub merge_above: f32,
+    /// `Grow`: join the pieces of a stroke that a stroke of another paint, crossing over it,
+    /// cut apart ([`crate::crossed`]): where the lines (an edge map's outlines) cut a layer's
+    /// stroke along a colour edge, and the pieces on either side show one paint and continue
+    /// each other through the cut, they are one stroke again (and not split at crossings
+    /// later). Off (the default): no join. Measured on `relievo bench-strokes` (256 px, 40
+    /// per set) with the edge net's lines (`graphs/lstroke.ron`): distinct-colour calligraphy
+    /// 0.839 / 0.746 without the join, 0.864 / 0.798 with it; one ink 0.776 / 0.765 →
+    /// 0.775 / 0.783; the painted sets within 0.005.
+    pub join_crossed: bool,
+    /// `Grow` with `join_crossed`: a boundary pixel is on a colour edge when the painting's
+    /// sRGB colours (0–1 per channel) two pixels (at 256 px; 0.8 % of the longer side) to
+    /// either side of it differ by more than this (Euclidean).
+    #[schemars(range(min = 0, max = 2))]
+    pub join_step: f32,
+    /// `Grow` with `join_crossed`: the pieces show one paint when their mean sRGB colours
+    /// differ by at most this.
+    #[schemars(range(min = 0, max = 2))]
+    pub join_colour: f32,
+    /// `Grow` with `join_crossed`: the most, in degrees, that each piece's axis near the cut
+    /// and the line between the pieces may turn from each other.
+    #[schemars(range(min = 0, max = 90))]
+    pub join_angle: f32,
+    /// `Grow` with `join_crossed`: the radius of the neighbourhood of the cut where the
+    /// pieces' axes are read, as a fraction of the painting's longer side (0.1: 26 px at
+    /// 256 px, past a stroke's width).
+    #[schemars(range(min = 0, max = 1))]
+    pub join_radius: f64,
     /// `AsFound`: a region is dropped when more than this fraction of it already belongs to a
     /// kept stroke of its layer (nested MSER regions: the most stable is kept).
     #[schemars(range(min = 0, max = 1))]
@@ -159,6 +187,11 @@ impl Default for CollectParams {
             split_judge: 2.0,
             merge: false,
             merge_above: 0.0,
+            join_crossed: false,
+            join_step: 0.1,
+            join_colour: 0.1,
+            join_angle: 20.0,
+            join_radius: 0.1,
             max_overlap: 0.2,
             min_area: 30,
         }
@@ -191,6 +224,13 @@ impl CollectParams {
                 judge: self.split_texture.then_some(self.split_judge),
             }),
             merge: self.merge.then_some(self.merge_above),
+            join: self.join_crossed.then(|| JoinParams {
+                step: self.join_step,
+                colour: self.join_colour,
+                angle: self.join_angle,
+                radius: ((self.join_radius * side).round() as usize).max(1),
+                reach: ((STEP_REACH * side).round() as usize).max(1),
+            }),
         }
     }
 }
@@ -334,6 +374,9 @@ pub struct GrownParams {
     /// Merge adjacent final strokes of one layer whose [`crate::shape::merge_score`] exceeds
     /// this; `None`: no merging.
     pub merge: Option<f32>,
+    /// Join the pieces of a stroke a crossing stroke of another paint cut apart
+    /// ([`crate::crossed`]), before the crossing split; `None`: no join.
+    pub join: Option<JoinParams>,
 }
 
 /// Turns the seed regions of every layer into whole strokes ([`crate::extent`]): per layer
@@ -376,6 +419,7 @@ pub fn collect_grown(
     } else {
         None
     };
+    let colours = p.join.is_some().then(|| srgb_colours(painting));
     let mut strokes = Vec::new();
     let mut labels = vec![0u32; n];
     for (layer, idx) in by_layer.iter().enumerate() {
@@ -391,14 +435,20 @@ pub fn collect_grown(
             .map(|&i| regions.regions[i].pixels.clone())
             .collect();
         let found: Vec<LayerStroke> = grow_to_extent(&a, &flood, &seeds, w, h, &p.extent);
+        let found: Vec<(LayerStroke, bool)> = match (&p.join, colours.as_deref()) {
+            (Some(j), Some(c)) => join_pieces(found, w, h, c, j),
+            _ => found.into_iter().map(|s| (s, false)).collect(),
+        };
         let mut pieces: Vec<(Vec<u32>, Vec<u32>)> = Vec::new();
-        for s in found {
+        for (s, joined) in found {
             if s.hard.len() < p.min_area.max(1) || s.hard.len() > p.max_area {
                 continue;
             }
+            // A joined stroke is deliberately in pieces (the part under the crossing stroke
+            // left out): its medial axis says nothing of strokes of one layer crossing.
             let mut parts = match &p.crossings {
-                Some(c) => split_crossings(&s.hard, w, c),
-                None => vec![s.hard.clone()],
+                Some(c) if !joined => split_crossings(&s.hard, w, c),
+                _ => vec![s.hard.clone()],
             };
             if let Some(sp) = &p.shape {
                 parts = parts
@@ -461,6 +511,42 @@ pub fn collect_grown(
     set.validate()
         .map_err(|e| CollectError::Shape(e.to_string()))?;
     Ok(set)
+}
+
+/// One layer's grown strokes with the pieces of crossed strokes joined ([`join_crossed`]): a
+/// group takes the place of its first piece, its pixels and rims the union of its pieces'.
+/// The flag says whether the stroke was joined from several pieces.
+fn join_pieces(
+    found: Vec<LayerStroke>,
+    w: usize,
+    h: usize,
+    colours: &[[f32; 3]],
+    p: &JoinParams,
+) -> Vec<(LayerStroke, bool)> {
+    let hards: Vec<&[u32]> = found.iter().map(|s| &s.hard[..]).collect();
+    let group = join_crossed(&hards, w, h, colours, p);
+    let mut out: Vec<Option<(LayerStroke, bool)>> = vec![None; found.len()];
+    for (i, s) in found.into_iter().enumerate() {
+        match &mut out[group[i]] {
+            Some((j, joined)) => {
+                j.hard.extend(s.hard);
+                j.rim.extend(s.rim);
+                *joined = true;
+            }
+            slot @ None => *slot = Some((s, false)),
+        }
+    }
+    out.into_iter()
+        .flatten()
+        .map(|(mut s, joined)| {
+            if joined {
+                s.hard.sort_unstable();
+                s.rim.sort_unstable();
+                s.rim.dedup();
+            }
+            (s, joined)
+        })
+        .collect()
 }
 
 /// The pixels of `rim` (sorted) that the breadth-first growth from `hard` (sorted) reaches
@@ -650,6 +736,119 @@ mod tests {
                 off.strokes[1].bbox[3]
             ]
         );
+    }
+
+    #[test]
+    fn a_stroke_cut_by_the_outline_of_a_crossing_one_is_joined_again() {
+        // A red horizontal bar (layer 1) crossed on top by a blue vertical bar (layer 2), as
+        // transparent ink crosses ink: the red layer's opacity stays high under the blue bar.
+        // An edge map outlines both bars, so the blue bar's outline cuts the red layer into
+        // a piece on either side of it and one under it; each gets a seed. With
+        // `join_crossed` the two sides are one stroke again.
+        let side = 256usize;
+        let red = |x: usize, y: usize| (32..224).contains(&x) && (124..132).contains(&y);
+        let blue = |x: usize, y: usize| (124..132).contains(&x) && (32..224).contains(&y);
+        let xy = |q: usize| (q % side, q / side);
+        let outline = |f: &dyn Fn(usize, usize) -> bool, x: usize, y: usize| {
+            f(x, y) && (!f(x - 1, y) || !f(x + 1, y) || !f(x, y - 1) || !f(x, y + 1))
+        };
+        let lines: Vec<bool> = (0..side * side)
+            .map(|q| {
+                let (x, y) = xy(q);
+                x > 0
+                    && y > 0
+                    && x + 1 < side
+                    && y + 1 < side
+                    && (outline(&red, x, y) || outline(&blue, x, y))
+            })
+            .collect();
+        let data: Vec<f32> = (0..side * side)
+            .flat_map(|q| {
+                let (x, y) = xy(q);
+                if blue(x, y) {
+                    [0.05, 0.05, 0.6]
+                } else if red(x, y) {
+                    [0.6, 0.05, 0.05]
+                } else {
+                    [0.9, 0.9, 0.9]
+                }
+            })
+            .collect();
+        let painting = Image::from_vec(side, side, 3, data).unwrap();
+        let alpha = |l: usize, q: usize| {
+            let (x, y) = xy(q);
+            match l {
+                1 if red(x, y) => 0.9,
+                2 if blue(x, y) => 0.9,
+                _ => 0.0,
+            }
+        };
+        // Seeds: the red layer's parts between the lines (either side of the blue bar and under
+        // it), the blue bar's inside.
+        let seed = |l: usize, x0: usize, x1: usize, y0: usize, y1: usize| RegionEntry {
+            pixels: (0..side * side)
+                .filter(|&q| {
+                    let (x, y) = xy(q);
+                    alpha(l, q) > 0.5 && !lines[q] && (x0..x1).contains(&x) && (y0..y1).contains(&y)
+                })
+                .map(|q| q as u32)
+                .collect(),
+            layer: l as u32,
+            stability: 0.1,
+        };
+        let r = Regions {
+            width: side as u32,
+            height: side as u32,
+            regions: vec![
+                seed(1, 0, 124, 0, side),
+                seed(1, 125, 131, 0, side),
+                seed(1, 132, side, 0, side),
+                seed(2, 0, side, 0, side),
+            ],
+        };
+        let pal = [[0.9; 3], [0.6, 0.05, 0.05], [0.05, 0.05, 0.6]];
+        let mut p = CollectParams {
+            min_stroke: 3e-4,
+            ..CollectParams::default()
+        };
+        let red_strokes = |set: &StrokeSet| set.strokes.iter().filter(|s| s.layer == 1).count();
+        let off = collect_grown(
+            &r,
+            &pal,
+            alpha,
+            Some(&lines),
+            &painting,
+            &p.grown(side, side),
+        )
+        .unwrap();
+        assert_eq!(
+            red_strokes(&off),
+            3,
+            "the red bar in three: either side and under"
+        );
+        p.join_crossed = true;
+        let on = collect_grown(
+            &r,
+            &pal,
+            alpha,
+            Some(&lines),
+            &painting,
+            &p.grown(side, side),
+        )
+        .unwrap();
+        assert_eq!(
+            red_strokes(&on),
+            2,
+            "its two sides one stroke, the part under left alone"
+        );
+        assert!(
+            on.strokes
+                .iter()
+                .any(|s| s.layer == 1 && s.bbox[0] == 32 && s.bbox[2] == 224),
+            "one red stroke spans the bar"
+        );
+        // The blue bar is untouched.
+        assert_eq!(on.strokes.iter().filter(|s| s.layer == 2).count(), 1);
     }
 
     #[test]

@@ -10,6 +10,7 @@
 #![deny(missing_docs)]
 
 pub mod collect;
+pub mod crossed;
 pub mod crossing;
 pub mod extent;
 pub mod fixtures;
@@ -21,6 +22,7 @@ pub mod shape;
 pub use relievo_nodes_strokeset::{folder, overlay, regions};
 
 pub use collect::{CollectError, CollectMode, CollectParams, GrownParams, collect, collect_grown};
+pub use crossed::{JoinParams, join_crossed};
 pub use extent::{
     ExtentParams, LayerStroke, SeedParams, bottom_is_ground, bottom_visible, grow_to_extent,
     persistence_seeds, with_lines,
