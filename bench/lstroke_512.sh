@@ -11,6 +11,7 @@ for f in sunflowers_512 starry_night_512 sakai_flowers_512; do
         --cache "$cache" --no-record --quiet --set "painting.path=\"../data/bench/$f.png\"" \
         --set 'save_strokes.dir="../out/bench_lstroke/strokes"' --set 'save_layers.dir="../out/bench_lstroke/layers"' \
         --set 'save_regions.path="../out/bench_lstroke/regions.png"' --set 'save_lines.path="../out/bench_lstroke/lines.png"' \
+        --set 'save_edges.path="../out/bench_lstroke/edges.png"' \
         2>&1 | grep -v '^run:'
     rm -rf "$cache"
 done
