@@ -136,8 +136,8 @@ pub struct CollectParams {
     /// each other through the cut, they are one stroke again (and not split at crossings
     /// later). Off (the default): no join. Measured on `relievo bench-strokes` (256 px, 40
     /// per set) with the edge net's lines (`graphs/lstroke.ron`): distinct-colour calligraphy
-    /// 0.839 / 0.746 without the join, 0.864 / 0.798 with it; one ink 0.776 / 0.765 →
-    /// 0.775 / 0.783; the painted sets within 0.005.
+    /// 0.839 / 0.750 without the join, 0.865 / 0.801 with it; one ink 0.776 / 0.765 →
+    /// 0.775 / 0.784; the painted sets within 0.003.
     pub join_crossed: bool,
     /// `Grow` with `join_crossed`: a boundary pixel is on a colour edge when the painting's
     /// sRGB colours (0–1 per channel) two pixels (at 256 px; 0.8 % of the longer side) to

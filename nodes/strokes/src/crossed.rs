@@ -23,8 +23,8 @@
 //! across one piece between them (the part under the crossing stroke, of mixed colour); that
 //! piece is left as it is. Measured on `relievo bench-strokes` (README): with the edge net's
 //! lines, the distinct-colour calligraphy, whose strokes cross strokes of other colours, loses
-//! mIoU / F1@0.5 0.869 / 0.798 → 0.839 / 0.746 (40 samples) without the join and is back at
-//! 0.864 / 0.798 with it, while the painted sets keep what the lines gave them.
+//! mIoU / F1@0.5 0.869 / 0.798 → 0.839 / 0.750 (40 samples) without the join and is at
+//! 0.865 / 0.801 with it, while the painted sets keep what the lines gave them (within 0.003).
 
 use relievo_nodes_image::srgb::oetf;
 use relievo_types::Image;
