@@ -136,8 +136,8 @@ pub struct CollectParams {
     /// each other through the cut, they are one stroke again (and not split at crossings
     /// later). Off (the default): no join. Measured on `relievo bench-strokes` (256 px, 40
     /// per set) with the edge net's lines (`graphs/lstroke.ron`): distinct-colour calligraphy
-    /// 0.839 / 0.750 without the join, 0.865 / 0.801 with it; one ink 0.776 / 0.765 →
-    /// 0.775 / 0.784; the painted sets within 0.003.
+    /// 0.839 / 0.750 without the join, 0.870 / 0.808 with it; one ink 0.776 / 0.765 →
+    /// 0.780 / 0.793; the painted sets within 0.004.
     pub join_crossed: bool,
     /// `Grow` with `join_crossed`: a boundary pixel is on a colour edge when the painting's
     /// sRGB colours (0–1 per channel) two pixels (at 256 px; 0.8 % of the longer side) to
@@ -145,7 +145,9 @@ pub struct CollectParams {
     #[schemars(range(min = 0, max = 2))]
     pub join_step: f32,
     /// `Grow` with `join_crossed`: the pieces show one paint when their mean sRGB colours
-    /// differ by at most this.
+    /// differ by at most this (a stroke's opacity varies along it, so its two sides differ a
+    /// little; measured against 0.1: distinct-colour calligraphy F1@0.5 0.801 → 0.808 with
+    /// 40 samples, 0.817 → 0.841 at seed 7, the painted sets within 0.002).
     #[schemars(range(min = 0, max = 2))]
     pub join_colour: f32,
     /// `Grow` with `join_crossed`: the most, in degrees, that each piece's axis near the cut
@@ -189,7 +191,7 @@ impl Default for CollectParams {
             merge_above: 0.0,
             join_crossed: false,
             join_step: 0.1,
-            join_colour: 0.1,
+            join_colour: 0.15,
             join_angle: 20.0,
             join_radius: 0.1,
             max_overlap: 0.2,

@@ -24,7 +24,7 @@
 //! piece is left as it is. Measured on `relievo bench-strokes` (README): with the edge net's
 //! lines, the distinct-colour calligraphy, whose strokes cross strokes of other colours, loses
 //! mIoU / F1@0.5 0.869 / 0.798 → 0.839 / 0.750 (40 samples) without the join and is at
-//! 0.865 / 0.801 with it, while the painted sets keep what the lines gave them (within 0.003).
+//! 0.870 / 0.808 with it, while the painted sets keep what the lines gave them (within 0.004).
 
 use relievo_nodes_image::srgb::oetf;
 use relievo_types::Image;
