@@ -173,11 +173,14 @@ async function editParam(node, param, value, box) {
   const err = box.querySelector('.param-error');
   err.textContent = '';
   const t0 = performance.now();
+  // Pending before the request: the watcher's pass can reach the page before the reply does.
+  const pend = { what: `${node}.${param} = ${value}`, t0, pass: null };
+  studio.pending = pend;
   const r = await post('/api/param', { node, param, value });
   if (r.ok) {
-    studio.pending = { what: `${node}.${param} = ${value}`, t0, pass: null };
     setStatus(`saved ${node}.${param}; re-running…`);
   } else {
+    if (studio.pending === pend) studio.pending = null;
     const errs = r.data.errors || [];
     err.textContent = errs.length ? errs.map((e) => e.text).join('\n') : (r.data.error || `HTTP ${r.status}`);
   }
@@ -422,13 +425,16 @@ document.addEventListener('keydown', (ev) => {
 
 async function saveCues() {
   const t0 = performance.now();
+  // Pending before the request: the watcher's pass can reach the page before the reply does.
+  const pend = { what: `cues of ${cueEd.entry.node}`, t0, pass: null };
+  studio.pending = pend;
   const r = await post('/api/cues', { node: cueEd.entry.node, cues: cueEd.cues });
   if (r.ok) {
     studio.cueSaves += 1;
-    studio.pending = { what: `cues of ${cueEd.entry.node}`, t0, pass: null };
     $('#cue-error').textContent = '';
     setStatus(`saved ${r.data.path}; re-running…`);
   } else {
+    if (studio.pending === pend) studio.pending = null;
     $('#cue-error').textContent = r.data.error || `HTTP ${r.status}`;
   }
 }
