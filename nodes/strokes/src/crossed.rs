@@ -26,6 +26,7 @@
 //! mIoU / F1@0.5 0.869 / 0.798 → 0.839 / 0.750 (40 samples) without the join and is at
 //! 0.870 / 0.808 with it, while the painted sets keep what the lines gave them (within 0.004).
 
+use crate::shape::{Moments, major_axis};
 use relievo_nodes_image::srgb::oetf;
 use relievo_types::Image;
 use std::collections::BTreeMap;
@@ -97,23 +98,20 @@ pub fn step_across(colour: &[[f32; 3]], w: usize, h: usize, q: usize, d: usize) 
         .sqrt()
 }
 
-/// Centroid, unit major axis and elongation (ratio of the axes) of a point set.
+/// Centroid, unit major axis and elongation (ratio of the axes, `√(λ₁/λ₂)`) of a point set.
 fn moments(pts: &[[f64; 2]]) -> ([f64; 2], [f64; 2], f64) {
-    let c = pts.len().max(1) as f64;
-    let mx = pts.iter().map(|v| v[0]).sum::<f64>() / c;
-    let my = pts.iter().map(|v| v[1]).sum::<f64>() / c;
-    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    let mut m = Moments::default();
     for v in pts {
-        let (dx, dy) = (v[0] - mx, v[1] - my);
-        sxx += dx * dx;
-        syy += dy * dy;
-        sxy += dx * dy;
+        m.add(v[0], v[1]);
     }
-    let t = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    let half = (sxx + syy) / 2.0;
-    let disc = (((sxx - syy) / 2.0).powi(2) + sxy * sxy).sqrt();
-    let (l1, l2) = (half + disc, (half - disc).max(1e-9));
-    ([mx, my], [t.cos(), t.sin()], (l1 / l2).sqrt())
+    let (angle, l1, l2) = major_axis(m.central());
+    let n = m.n.max(1.0);
+    let t = angle.to_radians();
+    (
+        [m.sx / n, m.sy / n],
+        [t.cos(), t.sin()],
+        (l1 / l2.max(1e-9)).sqrt(),
+    )
 }
 
 /// Joins the pieces of one layer's strokes that a crossing stroke of another paint cut apart

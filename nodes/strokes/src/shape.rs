@@ -448,17 +448,17 @@ fn watershed(pixels: &[u32], width: usize, p: &ShapeParams) -> Option<Split> {
 
 /// Second moments of a point set: its centroid and its `(μxx, μxy, μyy)`.
 #[derive(Clone, Copy, Default)]
-struct Moments {
-    n: f64,
-    sx: f64,
-    sy: f64,
+pub(crate) struct Moments {
+    pub(crate) n: f64,
+    pub(crate) sx: f64,
+    pub(crate) sy: f64,
     sxx: f64,
     sxy: f64,
     syy: f64,
 }
 
 impl Moments {
-    fn add(&mut self, x: f64, y: f64) {
+    pub(crate) fn add(&mut self, x: f64, y: f64) {
         self.n += 1.0;
         self.sx += x;
         self.sy += y;
@@ -480,7 +480,7 @@ impl Moments {
     }
 
     /// `(μxx, μxy, μyy)`, central.
-    fn central(&self) -> [f64; 3] {
+    pub(crate) fn central(&self) -> [f64; 3] {
         let n = self.n.max(1.0);
         let (mx, my) = (self.sx / n, self.sy / n);
         [
@@ -493,7 +493,7 @@ impl Moments {
 
 /// The major axis of a symmetric 2×2 tensor `(a, b, c)` = `[[a, b], [b, c]]`, in degrees
 /// `[0, 180)`, with its eigenvalues `λ₁ ≥ λ₂`.
-fn major_axis([a, b, c]: [f64; 3]) -> (f64, f64, f64) {
+pub(crate) fn major_axis([a, b, c]: [f64; 3]) -> (f64, f64, f64) {
     let angle = (0.5 * (2.0 * b).atan2(a - c))
         .to_degrees()
         .rem_euclid(180.0);
