@@ -14,9 +14,9 @@
 //!    components meet at level `g` and *both* are significant — at least `seed_area` pixels and
 //!    a peak at least `persistence` above `g` (their *dynamics*, the depth of the opacity valley
 //!    between them) — they are two strokes, and each becomes a seed as it is at that moment.
-//!    A component that is never split off is one seed (if at least `isolated_area` large). Shallow valleys (bristle streaks, the
-//!    opacity ripple along a stroke) do not split; the valley where two soft strokes meet, or a
-//!    coherent line closing off a region, does.
+//!    A component that is never split off is one seed (if at least `isolated_area` large).
+//!    Shallow valleys (bristle streaks, the opacity ripple along a stroke) do not split; the
+//!    valley where two soft strokes meet, or a coherent line closing off a region, does.
 //! 2. **Extent** ([`grow_to_extent`]). Every pixel of the layer with `α > τ` (the stroke's
 //!    pixel set, default τ = 0.5) goes to a seed by a marker-controlled watershed: pixels are
 //!    taken in order of decreasing `α'` and join the seed that reaches them first, so the
