@@ -814,30 +814,25 @@ mod tests {
             ..CollectParams::default()
         };
         let red_strokes = |set: &StrokeSet| set.strokes.iter().filter(|s| s.layer == 1).count();
-        let off = collect_grown(
-            &r,
-            &pal,
-            alpha,
-            Some(&lines),
-            &painting,
-            &p.grown(side, side),
-        )
-        .unwrap();
+        let run = |p: &CollectParams| {
+            collect_grown(
+                &r,
+                &pal,
+                alpha,
+                Some(&lines),
+                &painting,
+                &p.grown(side, side),
+            )
+            .unwrap()
+        };
+        let off = run(&p);
         assert_eq!(
             red_strokes(&off),
             3,
             "the red bar in three: either side and under"
         );
         p.join_crossed = true;
-        let on = collect_grown(
-            &r,
-            &pal,
-            alpha,
-            Some(&lines),
-            &painting,
-            &p.grown(side, side),
-        )
-        .unwrap();
+        let on = run(&p);
         assert_eq!(
             red_strokes(&on),
             2,
